@@ -1,0 +1,239 @@
+"""Closed-chain solver: given the actuator values, find every passive joint.
+
+Gauss-Newton on the passive joints, with Pinocchio's constraint residuals and
+Jacobians; the step is the minimum-norm least-squares solution (SVD), which copes with
+the redundant rows of the over-constrained 3-PRPaR chain. Warm-started from the PSS
+solution (or a given configuration), it stays on the prototype's assembly mode.
+
+Residual rows are metres: the rotational rows of the platform welds are multiplied by
+``angle_weight`` (default: the parallelogram width ``d``), so a misalignment is
+counted as the displacement it causes across a short side.
+
+When the geometry breaks the paper's assumptions the loops may not close exactly;
+the solver then stops at the least-squares closure (zero gradient) and says so in the
+result (``exact`` is False), or raises when ``strict``.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+import pinocchio as pin
+
+from .errors import ActuatorRangeError, ClosureError
+from .geometry import Geometry
+from .model import OrthoglideModel
+from .pss import PSSModel
+from .urdf import LEG_FRAMES
+
+#: Residual norm below which a closure counts as exact [m].
+EXACT_TOLERANCE = 1e-12
+
+
+class ClosureResult(NamedTuple):
+    """Outcome of one closure solve.
+
+    Attributes:
+        q: Full configuration (read-only), joint order of the Pinocchio model [m, rad].
+        residual_m: Norm of the weighted closure residual at ``q`` [m].
+        max_point_error_m: Largest translation error among all cuts [m].
+        max_angle_error_rad: Largest rotation error among the platform welds [rad].
+        iterations: Gauss-Newton iterations taken.
+        exact: True when ``residual_m`` is below the exact tolerance; False for a
+            least-squares closure of an over-constrained geometry.
+    """
+
+    q: np.ndarray
+    residual_m: float
+    max_point_error_m: float
+    max_angle_error_rad: float
+    iterations: int
+    exact: bool
+
+
+class ClosureSolver:
+    """Solves the loop closures of an :class:`OrthoglideModel`.
+
+    Args:
+        omodel: The closed-chain model.
+        tolerance: Residual norm that counts as closed [m].
+        max_iterations: Iteration cap; reaching it without convergence raises.
+        angle_weight: Length that turns weld rotation errors into metres [m].
+    """
+
+    def __init__(
+        self,
+        omodel: OrthoglideModel,
+        tolerance: float = EXACT_TOLERANCE,
+        max_iterations: int = 50,
+        angle_weight: float | None = None,
+    ) -> None:
+        self.omodel = omodel
+        self.model = omodel.model
+        self.data = self.model.createData()
+        self.tolerance = tolerance
+        self.max_iterations = max_iterations
+        geometry = omodel.geometry
+        self.angle_weight = angle_weight if angle_weight is not None else (geometry.d if geometry else 0.08)
+        self.pss = PSSModel.from_geometry(geometry) if geometry is not None else None
+        self.cdatas = [c.createData() for c in omodel.constraints]
+        sizes = [c.residualSize() for c in omodel.constraints]
+        self.slices = []
+        start = 0
+        for size in sizes:
+            self.slices.append(slice(start, start + size))
+            start += size
+        self.n_rows = start
+        self._weld = [k == "6d" for k in omodel.constraint_kinds]
+        self._residual = np.zeros(self.n_rows)
+        self._jacobian = np.zeros((self.n_rows, self.model.nv))
+
+    # ---- evaluation --------------------------------------------------------
+    def evaluate(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Weighted residual (rows) and its exact Jacobian w.r.t. all joints at ``q``.
+
+        Pinocchio's weld Jacobian is the relative twist expressed in the first frame;
+        mapped into the second frame and multiplied by ``Jlog6`` of the relative
+        placement it becomes the derivative of the ``log6`` residual itself (checked
+        against finite differences in the tests).
+        """
+        model, data = self.model, self.data
+        pin.computeJointJacobians(model, data, q)
+        r, J, w = self._residual, self._jacobian, self.angle_weight
+        for cm, cd, rows, weld in zip(self.omodel.constraints, self.cdatas, self.slices, self._weld):
+            cm.calc(model, data, cd)
+            r[rows] = cd.constraint_position_error
+            if weld:
+                c1Mc2 = cd.c1Mc2
+                J[rows] = pin.Jlog6(c1Mc2) @ c1Mc2.inverse().action @ cm.jacobian(model, data, cd)
+                r[rows.start + 3 : rows.stop] *= w
+                J[rows.start + 3 : rows.stop] *= w
+            else:
+                J[rows] = cm.jacobian(model, data, cd)
+        return r, J
+
+    def errors(self, q: np.ndarray) -> tuple[float, float]:
+        """Largest translation error [m] and weld rotation error [rad] at ``q``."""
+        r, _ = self.evaluate(q)
+        return self._split_errors(r)
+
+    def _split_errors(self, r: np.ndarray) -> tuple[float, float]:
+        point, angle = 0.0, 0.0
+        for rows, weld in zip(self.slices, self._weld):
+            point = max(point, float(np.linalg.norm(r[rows.start : rows.start + 3])))
+            if weld:
+                angle = max(angle, float(np.linalg.norm(r[rows.start + 3 : rows.stop])) / self.angle_weight)
+        return point, angle
+
+    # ---- warm start ---------------------------------------------------------
+    def initial_guess(self, rho: np.ndarray) -> np.ndarray:
+        """Configuration from the PSS solution: each leg's angles from its direction.
+
+        A leg's midline direction from B_i to C_i, in its leg frame, is
+        ``Rz(theta) Ry(phi) (-x)``; the parallelogram then gives
+        ``pa1 = pa3 = phi``, ``pa2 = -phi`` and the platform revolute ``-theta``.
+        """
+        if self.pss is None:
+            raise ClosureError("a warm start needs the geometry (or pass q0)", math.nan, self.tolerance)
+        geometry: Geometry = self.omodel.geometry  # type: ignore[assignment]
+        rho = np.asarray(rho, dtype=float)
+        p = self.pss.direct_kinematics(rho, check_limits=False)
+        q = np.zeros(self.model.nq)
+        for i in range(3):
+            a = rho[i] + geometry.drho[i]
+            B = a + geometry.r
+            C = p + geometry.r * np.eye(3)[i]
+            v = LEG_FRAMES[i].T @ (C - B * np.eye(3)[i])
+            v /= np.linalg.norm(v)
+            phi = math.asin(max(-1.0, min(1.0, v[2])))
+            theta = math.atan2(-v[1], -v[0])
+            base = self.omodel.actuated[i]
+            # Joint order of one leg in the tree: actuator, carriage revolute, pa1, pa2,
+            # platform revolute, pa3 (depth-first order of the URDF).
+            q[base : base + 6] = (rho[i] - geometry.L, theta, phi, -phi, -theta, phi)
+        return q
+
+    # ---- solve ---------------------------------------------------------------
+    def solve(
+        self,
+        rho: np.ndarray,
+        q0: np.ndarray | None = None,
+        strict: bool = False,
+        allow_out_of_range: bool = False,
+    ) -> ClosureResult:
+        """Close all loops for actuator values ``rho`` (paper coordinates, m).
+
+        Args:
+            rho: Actuator values (x, y, z) [m]; the actuator joints are set to rho - L.
+            q0: Warm start (full configuration); default: from the PSS solution.
+            strict: Raise :class:`ClosureError` unless the closure is exact.
+            allow_out_of_range: Accept actuator values outside the limits.
+
+        For a model without geometry (loaded from files), ``rho`` is written to the
+        actuated joints as is.
+
+        Raises:
+            ActuatorRangeError: non-finite values, or values outside the limits.
+            UnreachableError: values with no assembly (from the PSS warm start).
+            ClosureError: no convergence within the iteration cap, or (strict) an
+                inexact least-squares closure; carries the residual.
+        """
+        rho = np.asarray(rho, dtype=float)
+        if rho.shape != (3,):
+            raise ValueError(f"rho must have shape (3,), got {rho.shape}")
+        if not np.all(np.isfinite(rho)):
+            raise ActuatorRangeError(f"actuator values must be finite, got {rho.tolist()} m", rho)
+        if self.pss is not None and not allow_out_of_range:
+            self.pss.check_actuators(rho)
+        q = self.initial_guess(rho) if q0 is None else np.array(q0, dtype=float)
+        q[self.omodel.actuated] = rho - self.omodel.geometry.L if self.omodel.geometry is not None else rho
+        return self.solve_configuration(q, strict=strict)
+
+    def solve_configuration(self, q0: np.ndarray, strict: bool = False) -> ClosureResult:
+        """Close all loops, keeping the actuated joints of ``q0`` and moving the others.
+
+        This is the generic entry point (any model with constraints): ``q0`` holds the
+        actuated joint values and the warm start of the passive ones.
+
+        Raises:
+            ClosureError: no convergence within the iteration cap, or (strict) an
+                inexact least-squares closure; carries the residual.
+        """
+        q = np.array(q0, dtype=float)
+        passive = self.omodel.passive
+        residual = math.inf
+        for iteration in range(self.max_iterations + 1):
+            r, J = self.evaluate(q)
+            residual = float(np.linalg.norm(r))
+            if not math.isfinite(residual):
+                break
+            if residual < self.tolerance:
+                return self._result(q, r, residual, iteration, True)
+            if iteration == self.max_iterations:
+                break
+            Jp = J[:, passive]
+            step = np.linalg.lstsq(Jp, -r, rcond=1e-10)[0]
+            # Stationary least-squares closure: the gradient vanishes (to rounding).
+            if np.linalg.norm(Jp.T @ r) <= 1e-13 * (1.0 + residual) or np.linalg.norm(step) < 1e-14:
+                if strict:
+                    raise ClosureError(
+                        f"the loops do not close exactly: least-squares residual {residual * 1e3:.3g} mm "
+                        f"> tolerance {self.tolerance * 1e3:.3g} mm",
+                        residual,
+                        self.tolerance,
+                    )
+                return self._result(q, r, residual, iteration, False)
+            q[passive] += step
+        raise ClosureError(
+            f"closure did not converge in {self.max_iterations} iterations: residual {residual * 1e3:.3g} mm",
+            residual,
+            self.tolerance,
+        )
+
+    def _result(self, q: np.ndarray, r: np.ndarray, residual: float, iterations: int, exact: bool) -> ClosureResult:
+        point, angle = self._split_errors(r)
+        q = q.copy()
+        q.setflags(write=False)
+        return ClosureResult(q, residual, point, angle, iterations, exact)

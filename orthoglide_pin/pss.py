@@ -1,0 +1,192 @@
+"""The simplified PSS model of the paper (eqs. 2-9), vectorised over postures.
+
+Each leg is a rigid link of length ``L_i`` between a point on its actuator axis and the
+TCP. With ``a_i = rho_i + drho_i`` (the true carriage coordinate) eq. (2) reads
+
+.. math::
+
+    (p_i - a_i)^2 + p_j^2 + p_k^2 = L_i^2 .
+
+Arrays of postures have shape ``(N, 3)``; a single posture may be given as ``(3,)``.
+All values are SI (m).
+
+Where this module departs from the printed reference (each checked numerically in
+``tests/test_pss.py``):
+
+* eq. (4): the auxiliary variable is ``t = |p|^2 / 2``, and the prototype's assembly
+  mode is the root ``t = (-B - sqrt(B^2 - 4AC)) / 2A``; the printed ``+`` root gives, at
+  the Zero posture, ``t = 2L^2/3`` (the other assembly mode) instead of ``t = 0``.
+  The sums in ``A`` run over unordered pairs.
+* eq. (5): the Jacobians use ``rho_i + drho_i`` where the printed formula has
+  ``rho_i``; the two agree for zero offsets, where the paper evaluates them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import ActuatorRangeError, UnreachableError
+from .geometry import Geometry
+
+#: Smallest accepted |det| of the eq. (5) matrix, relative to L^3 (singularity guard).
+SINGULARITY_TOLERANCE = 1e-9
+
+
+@dataclass(frozen=True)
+class PSSModel:
+    """Six-parameter simplified model.
+
+    Attributes:
+        leg_lengths: (L_x, L_y, L_z) [m].
+        drho: Encoder offsets (x, y, z) [m].
+        L: Nominal leg length [m] (zero of the actuator limits).
+        rho_min: Lower actuator limit relative to Zero [m].
+        rho_max: Upper actuator limit relative to Zero [m].
+    """
+
+    leg_lengths: tuple[float, float, float]
+    drho: tuple[float, float, float]
+    L: float
+    rho_min: float
+    rho_max: float
+
+    @classmethod
+    def from_geometry(cls, geometry: Geometry) -> "PSSModel":
+        """The PSS model with the six parameters of ``geometry`` (others ignored)."""
+        lengths = tuple(geometry.leg_length(i) for i in range(3))
+        return cls(lengths, geometry.drho, geometry.L, geometry.rho_min, geometry.rho_max)  # type: ignore[arg-type]
+
+    def check_actuators(self, rho: np.ndarray) -> np.ndarray:
+        """Return ``rho`` as float array; raise if non-finite or outside the limits.
+
+        Raises:
+            ActuatorRangeError: naming the offending values (in mm).
+        """
+        rho = np.asarray(rho, dtype=float)
+        if not np.all(np.isfinite(rho)):
+            raise ActuatorRangeError(f"actuator values must be finite, got {rho.tolist()} m", rho)
+        rel = rho - self.L
+        bad = (rel < self.rho_min - 1e-12) | (rel > self.rho_max + 1e-12)
+        if np.any(bad):
+            worst = np.atleast_2d(rho)[np.any(np.atleast_2d(bad), axis=-1)][0]
+            raise ActuatorRangeError(
+                f"actuator values {np.round(worst * 1e3, 6).tolist()} mm outside the limits "
+                f"[{(self.L + self.rho_min) * 1e3:.3f}, {(self.L + self.rho_max) * 1e3:.3f}] mm "
+                f"(L {self.rho_min * 1e3:+.1f} / {self.rho_max * 1e3:+.1f} mm)",
+                rho,
+            )
+        return rho
+
+    def inverse_kinematics(self, p: np.ndarray, signs=(1, 1, 1), check_limits: bool = True) -> np.ndarray:
+        """Eq. (3): actuator values ``rho`` for TCP positions ``p``.
+
+        Args:
+            p: TCP positions, shape (N, 3) or (3,) [m].
+            signs: Configuration indices s_i (the prototype uses +1, +1, +1).
+            check_limits: Raise if a result lies outside the actuator limits.
+
+        Returns:
+            Actuator values, same shape as ``p`` [m].
+
+        Raises:
+            UnreachableError: a leg cannot reach ``p`` (negative square root).
+        """
+        p = _as_points(p, "p")
+        L2 = np.square(self.leg_lengths)
+        total = np.sum(p * p, axis=-1, keepdims=True)
+        radicand = L2 - (total - p * p)
+        if np.any(radicand < 0.0):
+            raise UnreachableError(f"TCP position(s) out of reach of a leg: {_first_bad(p, radicand < 0.0)} mm")
+        rho = p + np.asarray(signs, dtype=float) * np.sqrt(radicand) - np.asarray(self.drho)
+        if check_limits:
+            self.check_actuators(rho)
+        return rho
+
+    def direct_kinematics(self, rho: np.ndarray, check_limits: bool = True) -> np.ndarray:
+        """Eq. (4): TCP positions for actuator values, in the prototype's assembly mode.
+
+        Args:
+            rho: Actuator values, shape (N, 3) or (3,) [m].
+            check_limits: Raise if ``rho`` lies outside the actuator limits.
+
+        Returns:
+            TCP positions, same shape as ``rho`` [m].
+
+        Raises:
+            ActuatorRangeError: non-finite or out-of-range actuator values.
+            UnreachableError: no assembly (negative discriminant) or a zero carriage
+                coordinate.
+        """
+        rho = _as_points(rho, "rho")
+        if check_limits:
+            self.check_actuators(rho)
+        elif not np.all(np.isfinite(rho)):
+            raise ActuatorRangeError(f"actuator values must be finite, got {rho.tolist()} m", rho)
+        a = rho + np.asarray(self.drho)
+        if np.any(np.abs(a) < 1e-12):
+            raise UnreachableError("a carriage coordinate rho_i + drho_i is zero: eq. (4) is singular there")
+        L2 = np.square(self.leg_lengths)
+        a2 = a * a
+        pair = np.stack([a2[..., 1] * a2[..., 2], a2[..., 2] * a2[..., 0], a2[..., 0] * a2[..., 1]], axis=-1)
+        prod = a2[..., 0] * a2[..., 1] * a2[..., 2]
+        A = pair.sum(axis=-1)
+        B = prod - np.sum(L2 * pair, axis=-1)
+        C = prod * (a2.sum(axis=-1) / 4.0 - L2.sum() / 2.0) + np.sum(L2 * L2 * pair, axis=-1) / 4.0
+        disc = B * B - 4.0 * A * C
+        if np.any(disc < 0.0):
+            raise UnreachableError(f"actuator values with no assembly: {_first_bad(rho, disc < 0.0)} mm")
+        # Stable form of the (-B - sqrt(disc)) / 2A root: t = 2C / (-B + sqrt(disc)).
+        sq = np.sqrt(disc)
+        t = np.where(B < 0.0, 2.0 * C / (-B + sq), (-B - sq) / (2.0 * A))
+        return a / 2.0 + (t[..., None] - L2 / 2.0) / a
+
+    def jacobians(self, p: np.ndarray, rho: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Eq. (5): ``dp/d(drho)`` and ``dp/dL`` at consistent (p, rho).
+
+        Args:
+            p: TCP positions, shape (N, 3) or (3,) [m].
+            rho: Matching actuator values, same shape [m].
+
+        Returns:
+            (J_rho, J_L), each of shape (N, 3, 3) or (3, 3) [m/m].
+
+        Raises:
+            UnreachableError: at a singular posture (a leg orthogonal to its axis, ...).
+        """
+        p = _as_points(p, "p")
+        rho = _as_points(rho, "rho")
+        a = rho + np.asarray(self.drho)
+        M = np.repeat(p[..., None, :], 3, axis=-2)
+        diag = p - a
+        idx = np.arange(3)
+        M[..., idx, idx] = diag
+        det = np.linalg.det(M)
+        if np.any(np.abs(det) < SINGULARITY_TOLERANCE * self.L**3):
+            raise UnreachableError("singular posture: the eq. (5) matrix is not invertible")
+        J_rho = np.linalg.solve(M, _diag(diag))
+        J_L = np.linalg.solve(M, _diag(np.broadcast_to(np.asarray(self.leg_lengths), diag.shape)))
+        return J_rho, J_L
+
+
+def _diag(v: np.ndarray) -> np.ndarray:
+    out = np.zeros(v.shape + (3,))
+    idx = np.arange(3)
+    out[..., idx, idx] = v
+    return out
+
+
+def _as_points(x, name: str) -> np.ndarray:
+    x = np.asarray(x, dtype=float)
+    if x.shape[-1:] != (3,) or x.ndim > 2:
+        raise ValueError(f"{name} must have shape (3,) or (N, 3), got {x.shape}")
+    if not np.all(np.isfinite(x)):
+        raise UnreachableError(f"{name} must be finite, got {x.tolist()}")
+    return x
+
+
+def _first_bad(x: np.ndarray, bad: np.ndarray) -> list[float]:
+    rows = np.atleast_2d(x)
+    mask = np.atleast_2d(bad).any(axis=-1)
+    return np.round(rows[mask][0] * 1e3, 6).tolist()

@@ -1,0 +1,25 @@
+"""Helpers shared by the tests."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from orthoglide_pin import PROTOTYPE, Geometry
+
+
+def random_six_parameters(rng: np.random.Generator, scale_m: float = 0.005) -> Geometry:
+    """The prototype with encoder offsets and leg-length deviations drawn in +-scale."""
+    drho = tuple(rng.uniform(-scale_m, scale_m, 3))
+    dL = tuple(rng.uniform(-scale_m, scale_m, 3))
+    return PROTOTYPE.replace(drho=drho, dL=dL)
+
+
+def finite_difference(f, x: np.ndarray, eps: float) -> np.ndarray:
+    """Central finite-difference Jacobian of f at x (columns: components of x)."""
+    x = np.asarray(x, dtype=float)
+    cols = []
+    for k in range(x.size):
+        e = np.zeros_like(x)
+        e[k] = eps
+        cols.append((np.asarray(f(x + e)) - np.asarray(f(x - e))) / (2 * eps))
+    return np.stack(cols, axis=-1)
