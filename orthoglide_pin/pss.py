@@ -119,7 +119,7 @@ class PSSModel:
             UnreachableError: no assembly (negative discriminant) or a zero carriage
                 coordinate.
         """
-        rho = _as_points(rho, "rho")
+        rho = _as_points(rho, "rho", check_finite=False)
         if check_limits:
             self.check_actuators(rho)
         elif not np.all(np.isfinite(rho)):
@@ -177,11 +177,11 @@ def _diag(v: np.ndarray) -> np.ndarray:
     return out
 
 
-def _as_points(x, name: str) -> np.ndarray:
+def _as_points(x, name: str, check_finite: bool = True) -> np.ndarray:
     x = np.asarray(x, dtype=float)
     if x.shape[-1:] != (3,) or x.ndim > 2:
         raise ValueError(f"{name} must have shape (3,) or (N, 3), got {x.shape}")
-    if not np.all(np.isfinite(x)):
+    if check_finite and not np.all(np.isfinite(x)):
         raise UnreachableError(f"{name} must be finite, got {x.tolist()}")
     return x
 
