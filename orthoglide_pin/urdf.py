@@ -158,10 +158,61 @@ _ALONG_X = rot_y(math.pi / 2)  # a URDF cylinder's axis is z: turn it onto x
 _ALONG_Z = np.eye(3)
 
 
-def generate_urdf(geometry: Geometry = PROTOTYPE) -> str:
-    """URDF text of the whole mechanism as a tree (metres, radians)."""
+class _Writer:
+    """Accumulates URDF elements; in sensitivity mode, inserts virtual joints.
+
+    A *virtual joint* sits where a geometric parameter enters a placement: a zero-valued
+    prismatic or revolute joint whose axis is the derivative of that placement with
+    respect to the parameter (a twist in the frame of the placement). At zero it
+    changes nothing; its Jacobian column is the parameter's effect, so Pinocchio
+    computes the sensitivity to geometry like any joint motion.
+    """
+
+    def __init__(self, sensitivity: bool) -> None:
+        self.sensitivity = sensitivity
+        self.parts: list[str] = []
+
+    def add(self, text: str) -> None:
+        self.parts.append(text)
+
+    def joint(self, name, kind, parent, child, xyz=(0.0, 0.0, 0.0), R=None, axis=None, limits=None, virtuals=()) -> str:
+        """A joint, preceded by its virtual joints; returns the first virtual link (or parent)."""
+        if not (self.sensitivity and virtuals):
+            self.add(_joint(name, kind, parent, child, xyz, R, axis, limits))
+            return parent
+        link = parent
+        first_link = None
+        for k, (vname, vkind, vaxis) in enumerate(virtuals):
+            vlink = f"{vname}_link"
+            self.add(_link(vlink))
+            origin = (xyz, R) if k == 0 else ((0.0, 0.0, 0.0), None)
+            self.add(_joint(vname, vkind, link, vlink, origin[0], origin[1], vaxis, (-1.0, 1.0)))
+            link = vlink
+            first_link = first_link or vlink
+        self.add(_joint(name, kind, link, child, axis=axis, limits=limits))
+        return first_link
+
+    def frame(self, name, parent, xyz=(0.0, 0.0, 0.0), R=None, virtual=None) -> None:
+        """A named frame (a link on a fixed joint, or on a virtual joint in sensitivity mode)."""
+        self.add(_link(name))
+        if self.sensitivity and virtual is not None:
+            vname, vkind, vaxis = virtual
+            self.add(_joint(vname, vkind, parent, name, xyz, R, vaxis, (-1.0, 1.0)))
+        else:
+            self.add(_joint(f"{name}_fixed", "fixed", parent, name, xyz, R))
+
+
+def generate_urdf(geometry: Geometry = PROTOTYPE, sensitivity: bool = False) -> str:
+    """URDF text of the whole mechanism as a tree (metres, radians).
+
+    Args:
+        geometry: The geometry.
+        sensitivity: Insert the zero-valued virtual joints of
+            :func:`virtual_joint_coefficients` (for sensitivity to the geometry).
+    """
     g = geometry
-    out = ['<?xml version="1.0"?>\n', '<robot name="orthoglide">\n']
+    w = _Writer(sensitivity)
+    w.add('<?xml version="1.0"?>\n<robot name="orthoglide">\n')
     for name, rgba in (
         ("grey", "0.6 0.6 0.65 1"),
         ("steel", "0.35 0.4 0.5 1"),
@@ -170,60 +221,137 @@ def generate_urdf(geometry: Geometry = PROTOTYPE) -> str:
         ("blue", "0.2 0.35 0.85 1"),
         ("gold", "0.9 0.7 0.2 1"),
     ):
-        out.append(f'  <material name="{name}"><color rgba="{rgba}"/></material>\n')
-    out.append(_link("world"))
+        w.add(f'  <material name="{name}"><color rgba="{rgba}"/></material>\n')
+    w.add(_link("world"))
     colors = dict(zip(LEGS, ("red", "green", "blue")))
+    x_hat, y_hat, z_hat = np.eye(3)
     for i, leg in enumerate(LEGS):
         F = LEG_FRAMES[i]
-        Rt = F @ actuator_tilt(g, i)
+        tilt = actuator_tilt(g, i)  # in the leg frame
+        R_axis = F @ tilt  # actuator frame in the world
         oa, ob = g.axis_offset[i]
         axis_point = F @ np.array([0.0, oa, ob])
-        zero_position = axis_point + Rt[:, 0] * (g.L + g.r + g.drho[i])
+        stroke_zero = g.L + g.r + g.drho[i]  # carriage point B_i along the axis at q = 0
         d1, d2 = g.short_sides(i)
         l1, l2 = g.bar_lengths(i)
         T = revolute_tilt(g, i)
         color = colors[leg]
+        v = f"{leg}_v_"
         # Rail: a fixed visual along the actuator axis, centred on the stroke.
-        rail_centre = axis_point + Rt[:, 0] * (g.L + g.r + 0.5 * (g.rho_min + g.rho_max))
-        out.append(_link(f"{leg}_rail", _cylinder(0.004, RAIL_LENGTH, (0, 0, 0), _ALONG_X, "steel")))
-        out.append(_joint(f"{leg}_rail_fixed", "fixed", "world", f"{leg}_rail", rail_centre, Rt))
-        out.append(_link(f"{leg}_carriage", _box(CARRIAGE_SIZE, (0.5 * CARRIAGE_SIZE[0] + 0.01, 0, 0), material=color), 1.0))
-        out.append(
-            _joint(f"{leg}_actuator", "prismatic", "world", f"{leg}_carriage", zero_position, Rt, (1, 0, 0), (g.rho_min, g.rho_max))
-        )
-        out.append(_link(f"{leg}_proximal", _box((SHORT_SIDE_THICKNESS, SHORT_SIDE_THICKNESS, d1), material="grey"), 0.2))
-        out.append(_joint(f"{leg}_carriage_revolute", "revolute", f"{leg}_carriage", f"{leg}_proximal", axis=(0, 0, 1), limits=(-1.5, 1.5)))
+        rail_centre = axis_point + R_axis[:, 0] * (g.L + g.r + 0.5 * (g.rho_min + g.rho_max))
+        w.add(_link(f"{leg}_rail", _cylinder(0.004, RAIL_LENGTH, (0, 0, 0), _ALONG_X, "steel")))
+        w.add(_joint(f"{leg}_rail_fixed", "fixed", "world", f"{leg}_rail", rail_centre, R_axis))
+        w.add(_link(f"{leg}_carriage", _box(CARRIAGE_SIZE, (0.5 * CARRIAGE_SIZE[0] + 0.01, 0, 0), material=color), 1.0))
+        actuator = dict(axis=(1, 0, 0), limits=(g.rho_min, g.rho_max))
+        if sensitivity:
+            # Axis line through axis_point: offsets along the leg's a, b; tilts about a, b
+            # (d tilt / d t_a = tilt [y]x, d tilt / d t_b = [z]x tilt); drho along the axis.
+            w.add(_link(f"{v}axis_link"))
+            w.add(_joint(f"{v}axis", "fixed", "world", f"{v}axis_link", axis_point, R_axis))
+            parent = f"{v}axis_link"
+            for vname, vkind, vaxis in (
+                (f"{v}offset_a", "prismatic", tilt.T @ y_hat),
+                (f"{v}offset_b", "prismatic", tilt.T @ z_hat),
+                (f"{v}tilt_a", "revolute", y_hat),
+                (f"{v}tilt_b", "revolute", tilt.T @ z_hat),
+            ):
+                w.add(_link(f"{vname}_link"))
+                w.add(_joint(vname, vkind, parent, f"{vname}_link", axis=vaxis, limits=(-1.0, 1.0)))
+                parent = f"{vname}_link"
+            w.joint(
+                f"{leg}_actuator", "prismatic", parent, f"{leg}_carriage", stroke_zero * x_hat,
+                virtuals=((f"{v}drho", "prismatic", x_hat),), **actuator,
+            )
+        else:
+            w.joint(f"{leg}_actuator", "prismatic", "world", f"{leg}_carriage", axis_point + R_axis[:, 0] * stroke_zero, R_axis, **actuator)
+        w.add(_link(f"{leg}_proximal", _box((SHORT_SIDE_THICKNESS, SHORT_SIDE_THICKNESS, d1), material="grey"), 0.2))
+        w.joint(f"{leg}_carriage_revolute", "revolute", f"{leg}_carriage", f"{leg}_proximal", axis=(0, 0, 1), limits=(-1.5, 1.5))
         bar_visual = lambda length: _cylinder(BAR_RADIUS, length, (-0.5 * length, 0, 0), _ALONG_X, "steel")  # noqa: E731
-        out.append(_link(f"{leg}_bar1", bar_visual(l1), 0.1))
-        out.append(_joint(f"{leg}_pa1", "revolute", f"{leg}_proximal", f"{leg}_bar1", (0, 0, 0.5 * d1), axis=(0, 1, 0), limits=(-1.5, 1.5)))
-        out.append(_link(f"{leg}_distal", _box((SHORT_SIDE_THICKNESS, SHORT_SIDE_THICKNESS, d2), (0, 0, -0.5 * d2), material="grey"), 0.2))
-        out.append(_joint(f"{leg}_pa2", "revolute", f"{leg}_bar1", f"{leg}_distal", (-l1, 0, 0), axis=(0, 1, 0), limits=(-1.5, 1.5)))
-        out.append(_link(f"{leg}_bar2", bar_visual(l2), 0.1))
-        out.append(_joint(f"{leg}_pa3", "revolute", f"{leg}_proximal", f"{leg}_bar2", (0, 0, -0.5 * d1), axis=(0, 1, 0), limits=(-1.5, 1.5)))
-        out.append(_link(f"{leg}_platform_side", mass=0.05))
-        out.append(
-            _joint(f"{leg}_platform_revolute", "revolute", f"{leg}_distal", f"{leg}_platform_side", (0, 0, -0.5 * d2), T, (0, 0, 1), (-1.5, 1.5))
+        w.add(_link(f"{leg}_bar1", bar_visual(l1), 0.1))
+        w.joint(
+            f"{leg}_pa1", "revolute", f"{leg}_proximal", f"{leg}_bar1", (0, 0, 0.5 * d1), axis=(0, 1, 0), limits=(-1.5, 1.5),
+            virtuals=((f"{v}pa1_z", "prismatic", z_hat),),
+        )
+        w.add(_link(f"{leg}_distal", _box((SHORT_SIDE_THICKNESS, SHORT_SIDE_THICKNESS, d2), (0, 0, -0.5 * d2), material="grey"), 0.2))
+        w.joint(
+            f"{leg}_pa2", "revolute", f"{leg}_bar1", f"{leg}_distal", (-l1, 0, 0), axis=(0, 1, 0), limits=(-1.5, 1.5),
+            virtuals=((f"{v}bar1", "prismatic", -x_hat),),
+        )
+        w.add(_link(f"{leg}_bar2", bar_visual(l2), 0.1))
+        w.joint(
+            f"{leg}_pa3", "revolute", f"{leg}_proximal", f"{leg}_bar2", (0, 0, -0.5 * d1), axis=(0, 1, 0), limits=(-1.5, 1.5),
+            virtuals=((f"{v}pa3_z", "prismatic", z_hat),),
+        )
+        w.add(_link(f"{leg}_platform_side", mass=0.05))
+        # Revolute tilt T = Ry(t_a) Rx(t_x): d T / d t_x = T [x]x, d T / d t_a = [y]x T.
+        c_link = w.joint(
+            f"{leg}_platform_revolute", "revolute", f"{leg}_distal", f"{leg}_platform_side", (0, 0, -0.5 * d2), T, (0, 0, 1), (-1.5, 1.5),
+            virtuals=(
+                (f"{v}platform_z", "prismatic", T.T @ z_hat),
+                (f"{v}rtilt_x", "revolute", x_hat),
+                (f"{v}rtilt_a", "revolute", T.T @ y_hat),
+            ),
         )
         # Named frames: midline ends, bar midpoints (where the gauges touch at Zero), cut frames.
-        out.append(_fixed_frame(f"{leg}_B", f"{leg}_proximal"))
-        out.append(_fixed_frame(f"{leg}_C", f"{leg}_distal", (0, 0, -0.5 * d2)))
-        out.append(_fixed_frame(f"{leg}_bar1_mid", f"{leg}_bar1", (-0.5 * l1, 0, 0)))
-        out.append(_fixed_frame(f"{leg}_bar2_mid", f"{leg}_bar2", (-0.5 * l2, 0, 0)))
-        out.append(_fixed_frame(f"{leg}_bar2_end", f"{leg}_bar2", (-l2, 0, 0)))
-        out.append(_fixed_frame(f"{leg}_pa4", f"{leg}_distal", (0, 0, -d2)))
+        w.frame(f"{leg}_B", f"{leg}_proximal")
+        if sensitivity:
+            w.frame(f"{leg}_C", c_link)  # C follows the short-side virtual joint
+        else:
+            w.frame(f"{leg}_C", f"{leg}_distal", (0, 0, -0.5 * d2))
+        w.frame(f"{leg}_bar1_mid", f"{leg}_bar1", (-0.5 * l1, 0, 0))
+        w.frame(f"{leg}_bar2_mid", f"{leg}_bar2", (-0.5 * l2, 0, 0))
+        w.frame(f"{leg}_bar2_end", f"{leg}_bar2", (-l2, 0, 0), virtual=(f"{v}bar2", "prismatic", -x_hat))
+        w.frame(f"{leg}_pa4", f"{leg}_distal", (0, 0, -d2), virtual=(f"{v}pa4_z", "prismatic", z_hat))
+        # Undo the revolute tilt in the platform: its d(T^T) gives the axes -T x and -y.
+        compensation = ((f"{v}rcomp_x", "revolute", -T @ x_hat), (f"{v}rcomp_a", "revolute", -y_hat))
         if leg == "x":
             # The platform hangs on the X leg; its frame is the TCP, world-aligned at Zero.
-            Tinv = T.T
             platform_visual = _box((PLATFORM_SIZE,) * 3, material="gold")
-            out.append(_link("platform", platform_visual, 0.5))
-            out.append(_joint("platform_fixed", "fixed", "x_platform_side", "platform", Tinv @ np.array([-g.r, 0, 0]), Tinv))
-            out.append(_fixed_frame("tcp", "platform"))
+            w.add(_link("platform", platform_visual, 0.5))
+            if sensitivity:
+                w.add(_link(f"{v}platform_link"))
+                w.joint(f"{v}platform", "fixed", "x_platform_side", f"{v}platform_link", R=T.T, virtuals=compensation)
+                w.add(_joint("platform_fixed", "fixed", f"{v}platform_link", "platform", -g.r * x_hat))
+            else:
+                w.add(_joint("platform_fixed", "fixed", "x_platform_side", "platform", T.T @ (-g.r * x_hat), T.T))
+            w.frame("tcp", "platform")
             for j, other in enumerate(LEGS[1:], start=1):
-                out.append(_fixed_frame(f"platform_mount_{other}", "platform", g.r * np.eye(3)[j], LEG_FRAMES[j]))
+                w.frame(f"platform_mount_{other}", "platform", g.r * np.eye(3)[j], LEG_FRAMES[j])
         else:
-            out.append(_fixed_frame(f"{leg}_mount", f"{leg}_platform_side", R=T.T))
-    out.append("</robot>\n")
-    return "".join(out)
+            if sensitivity:
+                w.add(_link(f"{leg}_mount"))
+                w.joint(f"{leg}_mount_fixed", "fixed", f"{leg}_platform_side", f"{leg}_mount", R=T.T, virtuals=compensation)
+            else:
+                w.frame(f"{leg}_mount", f"{leg}_platform_side", R=T.T)
+    w.add("</robot>\n")
+    return "".join(w.parts)
+
+
+def virtual_joint_coefficients(name: str) -> list[tuple[str, float]]:
+    """Virtual joints of a named parameter, with d(joint value) / d(parameter).
+
+    Every parameter of :data:`orthoglide_pin.geometry.PARAMETERS` is a combination of
+    virtual joints of the sensitivity URDF (``generate_urdf(..., sensitivity=True)``).
+    """
+    from .geometry import PARAMETERS
+
+    if name not in PARAMETERS:
+        raise KeyError(name)
+    field, leg_index, comp, _ = PARAMETERS[name]
+    v = f"{LEGS[leg_index]}_v_"
+    table = {
+        ("drho", None): [("drho", 1.0)],
+        ("dL", None): [("bar1", 1.0), ("bar2", 1.0)],
+        ("bar_length_diff", None): [("bar1", 0.5), ("bar2", -0.5)],
+        ("short_side_diff", None): [("pa1_z", 0.25), ("pa3_z", -0.25), ("pa4_z", 0.5), ("platform_z", 0.25)],
+        ("axis_offset", 0): [("offset_a", 1.0)],
+        ("axis_offset", 1): [("offset_b", 1.0)],
+        ("axis_tilt", 0): [("tilt_a", 1.0)],
+        ("axis_tilt", 1): [("tilt_b", 1.0)],
+        ("revolute_tilt", 0): [("rtilt_x", 1.0), ("rcomp_x", 1.0)],
+        ("revolute_tilt", 1): [("rtilt_a", 1.0), ("rcomp_a", 1.0)],
+    }
+    return [(v + joint, coefficient) for joint, coefficient in table[(field, comp)]]
 
 
 def generate_sidecar() -> str:

@@ -1,0 +1,182 @@
+"""Sensitivity of the twelve gauge readings to the geometric parameters.
+
+Two Jacobians of the readings (12 rows, one column per parameter):
+
+* :func:`analytic_jacobian`: eq. (11) of the reference, for the six parameters, the
+  linearisation at the nominal geometry;
+* :class:`ReadingSensitivity`: the exact Jacobian of the *full* model at any geometry and
+  for any parameter, by the implicit function theorem through the loop closures.
+
+How the exact one works: the sensitivity URDF (:func:`~orthoglide_pin.urdf.generate_urdf`
+with ``sensitivity=True``) carries a zero-valued *virtual joint* wherever a parameter
+enters a placement, its axis the derivative of that placement. Pinocchio then gives the
+constraint Jacobian ``J_c = [J_p  J_v]`` (passive and virtual columns) and the frame
+Jacobians of the midline ends. With ``c`` the virtual-joint coefficients of a parameter,
+closure ``r(q_p, theta) = 0`` gives
+
+.. math::
+
+    \\frac{\\partial q_p}{\\partial \\theta} = -J_p^{+} J_v c, \\qquad
+    \\frac{\\partial B}{\\partial \\theta} = J_{B,p} \\frac{\\partial q_p}{\\partial \\theta} + J_{B,v} c,
+
+and the readings follow by the chain rule through the gauge-plane crossing. For an
+over-constrained geometry that closes only in the least-squares sense, the same formula
+is the first-order (Gauss-Newton) sensitivity: it neglects the residual times the
+constraints' curvature, of the order of the closure residual.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+import yaml
+
+from .closure import ClosureSolver
+from .errors import GeometryError
+from .gauges import READINGS, reading_axes, reading_posture
+from .geometry import PARAMETERS, SIX_PARAMETERS, Geometry
+from .model import OrthoglideModel
+from .postures import POSTURES, posture_angle, solve_postures
+from .urdf import generate_sidecar, generate_urdf, virtual_joint_coefficients
+
+
+def analytic_jacobian(geometry: Geometry) -> np.ndarray:
+    """Eq. (11): the 12 x 6 calibration Jacobian, columns ``drho_x..z, dL_x..z``.
+
+    ``a = sin(alpha)``, ``b = (0.5 + sin(alpha)) tan(alpha)``,
+    ``c = (0.5 + sin(alpha)) / cos(alpha) - 0.5`` with ``alpha_1 = asin(rho_max / L)``
+    and ``alpha_2 = asin(rho_min / L)``.
+    """
+
+    def abc(alpha: float) -> tuple[float, float, float]:
+        s = math.sin(alpha)
+        return s, (0.5 + s) * math.tan(alpha), (0.5 + s) / math.cos(alpha) - 0.5
+
+    (a1, b1, c1), (a2, b2, c2) = abc(posture_angle(geometry, "XMax")), abc(posture_angle(geometry, "XMin"))
+    # Reading "<measured><leg><sign>": a on drho_measured, b on drho_leg,
+    # -c on dL_measured, -b on dL_leg (rows of eq. 11, in READINGS order).
+    out = np.zeros((12, 6))
+    for k, name in enumerate(READINGS):
+        leg, measured = reading_axes(name)
+        a, b, c = (a1, b1, c1) if name.endswith("+") else (a2, b2, c2)
+        out[k, measured] = a
+        out[k, leg] = b
+        out[k, 3 + measured] = -c
+        out[k, 3 + leg] = -b
+    return out
+
+
+def resolve_parameters(spec: str | list[str] | tuple[str, ...]) -> tuple[str, ...]:
+    """Parameter names from a set name or a comma list.
+
+    ``all`` (the six; the paper's set), ``rho`` (encoder offsets), ``L`` (leg lengths),
+    ``extended`` (the six and every error parameter), or names such as
+    ``drho_x,dL_y,axis_tilt_x_a``.
+    """
+    if isinstance(spec, (list, tuple)):
+        names = tuple(spec)
+    else:
+        sets = {
+            "all": SIX_PARAMETERS,
+            "rho": SIX_PARAMETERS[:3],
+            "L": SIX_PARAMETERS[3:],
+            "extended": tuple(PARAMETERS),
+        }
+        names = sets.get(spec) or tuple(n.strip() for n in spec.split(",") if n.strip())
+    unknown = [n for n in names if n not in PARAMETERS]
+    if unknown or not names:
+        raise GeometryError(
+            f"unknown parameter(s) {', '.join(unknown) or '(none given)'}; "
+            f"use all, rho, L, extended or names from: {', '.join(PARAMETERS)}"
+        )
+    if len(set(names)) != len(names):
+        raise GeometryError(f"parameter listed twice in {', '.join(names)}")
+    return names
+
+
+class ReadingSensitivity:
+    """Exact Jacobian of the full model's twelve readings w.r.t. geometric parameters.
+
+    Args:
+        geometry: The geometry at which to differentiate.
+    """
+
+    def __init__(self, geometry: Geometry) -> None:
+        self.geometry = geometry
+        self.solver = ClosureSolver(OrthoglideModel.from_geometry(geometry))
+        sens = OrthoglideModel._load(
+            generate_urdf(geometry, sensitivity=True), yaml.safe_load(generate_sidecar()), geometry
+        )
+        self.sens = sens
+        self.sens_evaluator = ClosureSolver(sens)
+        names = list(sens.model.names)
+        self.virtual = np.array([sens.model.joints[j].idx_v for j, n in enumerate(names) if "_v_" in n], dtype=int)
+        virtual_set = set(self.virtual.tolist())
+        self.passive = np.array([k for k in sens.passive if k not in virtual_set], dtype=int)
+        self._virtual_column = {names[j]: sens.model.joints[j].idx_v for j, n in enumerate(names) if "_v_" in n}
+        # Map each joint of the regular model into the sensitivity model's q.
+        regular = self.solver.model
+        self._map = np.array(
+            [sens.model.joints[sens.model.getJointId(regular.names[j])].idx_q for j in range(1, regular.njoints)],
+            dtype=int,
+        )
+        self._regular_q = np.array([regular.joints[j].idx_q for j in range(1, regular.njoints)], dtype=int)
+
+    def coefficients(self, names: tuple[str, ...]) -> np.ndarray:
+        """Virtual-joint coefficient matrix (nv_sens x len(names))."""
+        C = np.zeros((self.sens.model.nv, len(names)))
+        for k, name in enumerate(names):
+            for joint, coefficient in virtual_joint_coefficients(name):
+                C[self._virtual_column[joint], k] += coefficient
+        return C
+
+    def to_sensitivity_q(self, q: np.ndarray) -> np.ndarray:
+        """Regular-model configuration -> sensitivity-model configuration (virtuals 0)."""
+        out = np.zeros(self.sens.model.nq)
+        out[self._map] = np.asarray(q)[self._regular_q]
+        return out
+
+    def midline_jacobians(self, q: np.ndarray, C: np.ndarray) -> dict[str, tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
+        """Per leg: B, C positions and their derivatives (3 x k) at a closed ``q``."""
+        model = self.sens.model
+        qs = self.to_sensitivity_q(q)
+        _, Jc = self.sens_evaluator.evaluate(qs)  # also runs computeJointJacobians
+        data = self.sens_evaluator.data
+        pin.updateFramePlacements(model, data)
+        Jp = Jc[:, self.passive]
+        dqp = -np.linalg.lstsq(Jp, Jc @ C, rcond=1e-10)[0]
+        out = {}
+        for leg in "xyz":
+            ends = []
+            for frame in (f"{leg}_B", f"{leg}_C"):
+                fid = self.sens.frame_id(frame)
+                Jf = pin.getFrameJacobian(model, data, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[:3]
+                ends.append(data.oMf[fid].translation.copy())
+                ends.append(Jf[:, self.passive] @ dqp + Jf @ C)
+            out[leg] = tuple(ends)  # B, dB, C, dC
+        return out
+
+    def jacobian(self, names: tuple[str, ...] | str = SIX_PARAMETERS) -> np.ndarray:
+        """d(readings)/d(parameters): 12 x len(names), SI (m/m, m/rad)."""
+        names = resolve_parameters(names)
+        C = self.coefficients(names)
+        mid = {}
+        for sol in solve_postures(self.geometry, solver=self.solver):
+            mid[sol.name] = self.midline_jacobians(sol.closure.q, C)
+        out = np.zeros((len(READINGS), len(names)))
+        for k, name in enumerate(READINGS):
+            leg_axis, direction = reading_axes(name)
+            leg = "xyz"[leg_axis]
+            B0, dB0, C0, dC0 = mid["Zero"][leg]
+            B, dB, Cp, dC = mid[reading_posture(name)][leg]
+            g, dg = 0.5 * (B0 + C0), 0.5 * (dB0 + dC0)
+            span = Cp[leg_axis] - B[leg_axis]
+            mu = (g[leg_axis] - B[leg_axis]) / span
+            dmu = (dg[leg_axis] - dB[leg_axis]) / span - mu * (dC[leg_axis] - dB[leg_axis]) / span
+            out[k] = dB[direction] + dmu * (Cp[direction] - B[direction]) + mu * (dC[direction] - dB[direction]) - dg[direction]
+        return out
+
+
+__all__ = ["analytic_jacobian", "resolve_parameters", "ReadingSensitivity", "POSTURES"]
