@@ -35,6 +35,41 @@ def get_argument_parser() -> argparse.ArgumentParser:
     urdf.add_argument("--out", metavar="DIR", required=True, help="folder to write orthoglide.urdf/.yaml into")
     urdf.add_argument("--force", action="store_true", help="overwrite existing files")
     urdf.set_defaults(handler=_cmd_urdf)
+    compare = sub.add_parser("compare", help="full multibody model versus the simplified PSS model")
+    _add_geometry(compare)
+    compare.add_argument("--samples", type=int, default=20, metavar="N", help="random six-parameter draws (default 20)")
+    compare.add_argument("--seed", type=int, default=0, help="seed of the draws (default 0)")
+    compare.add_argument("--grid", type=int, default=3, metavar="G", help="actuator grid values per axis (default 3)")
+    compare.add_argument("--params", default=None, help="comma list of error parameters (default: all of them)")
+    compare.add_argument("--json", action="store_true", help="print one JSON object (lengths in mm)")
+    compare.set_defaults(handler=_cmd_compare)
+
+    simulate = sub.add_parser("simulate", help="simulate the twelve gauge readings with the full model")
+    _add_geometry(simulate)
+    simulate.add_argument("--sigma", type=float, default=None, metavar="MM", help="gauge noise std [mm] (default: none)")
+    simulate.add_argument("--seed", type=int, default=0, help="seed of the noise (default 0)")
+    simulate.add_argument("--out", required=True, metavar="FILE.csv", help="readings file to write (reading,value_mm)")
+    simulate.add_argument("--force", action="store_true", help="overwrite an existing file")
+    simulate.add_argument("--json", action="store_true", help="print one JSON object (lengths in mm)")
+    simulate.set_defaults(handler=_cmd_simulate)
+
+    sensitivity = sub.add_parser("sensitivity", help="reading Jacobian, identifiability and estimate std")
+    _add_geometry(sensitivity)
+    sensitivity.add_argument("--params", default="all", metavar="SET", help="all (default), rho, L, extended, or a comma list")
+    sensitivity.add_argument("--sigma", type=float, default=0.01, metavar="MM", help="gauge noise std [mm] (default 0.01)")
+    sensitivity.add_argument("--json", action="store_true", help="print one JSON object (lengths in mm)")
+    sensitivity.set_defaults(handler=_cmd_sensitivity)
+
+    calibrate = sub.add_parser("calibrate", help="identify parameters from twelve readings")
+    source = calibrate.add_mutually_exclusive_group(required=True)
+    source.add_argument("readings", nargs="?", metavar="READINGS.csv", help="readings file (reading,value_mm)")
+    source.add_argument("--paper-experiment", type=int, metavar="N", help="use the paper's experiment 1, 2 or 3")
+    _add_geometry(calibrate)
+    calibrate.add_argument("--params", default="all", metavar="SET", help="all (default), rho, L, extended, or a comma list")
+    calibrate.add_argument("--method", choices=("linear", "nonlinear"), default="nonlinear")
+    calibrate.add_argument("--model", choices=("full", "pss"), default="full", help="model fitted by the nonlinear method")
+    calibrate.add_argument("--json", action="store_true", help="print one JSON object (lengths in mm)")
+    calibrate.set_defaults(handler=_cmd_calibrate)
     return parser
 
 
@@ -110,6 +145,226 @@ def _cmd_urdf(args: argparse.Namespace) -> int:
             print(f"wrote {path}")
     except OSError as exc:
         raise OrthoglideError(f"cannot write into {out}: {exc.strerror}") from None
+    return 0
+
+
+def _cmd_compare(args: argparse.Namespace) -> int:
+    from .comparison import beyond_assumptions, six_parameter_agreement
+    from .geometry import ERROR_PARAMETERS
+
+    geometry = _geometry(args)
+    if args.samples < 0 or args.grid < 2:
+        raise OrthoglideError("--samples must be >= 0 and --grid >= 2")
+    params = ERROR_PARAMETERS if args.params is None else tuple(p.strip() for p in args.params.split(",") if p.strip())
+    unknown = [p for p in params if p not in ERROR_PARAMETERS]
+    if unknown:
+        raise OrthoglideError(f"not error parameters: {', '.join(unknown)}; known: {', '.join(ERROR_PARAMETERS)}")
+    six = six_parameter_agreement(geometry, samples=args.samples, seed=args.seed, grid=args.grid)
+    effects = beyond_assumptions(geometry, params, grid=args.grid)
+    report = {
+        "units": "mm",
+        "six_parameters": {
+            "max_tcp_difference_mm": six.max_tcp_difference_m * 1e3,
+            "max_orientation_error_mrad": six.max_orientation_error_rad * 1e3,
+            "max_closure_residual_mm": six.max_closure_residual_m * 1e3,
+            "max_reading_difference_mm": six.max_reading_difference_m * 1e3,
+            "postures": six.postures,
+            "geometries": args.samples + 1,
+        },
+        "beyond_assumptions": [
+            {
+                "parameter": e.parameter,
+                "magnitude": e.magnitude,
+                "unit": e.unit,
+                "max_tcp_difference_mm": e.discrepancy.max_tcp_difference_m * 1e3,
+                "max_orientation_error_mrad": e.discrepancy.max_orientation_error_rad * 1e3,
+                "closure_residual_mm": e.discrepancy.max_closure_residual_m * 1e3,
+                "max_reading_change_mm": e.discrepancy.max_reading_difference_m * 1e3,
+            }
+            for e in effects
+        ],
+    }
+    if args.json:
+        print(json.dumps(report))
+        return 0
+    s6 = report["six_parameters"]
+    print(
+        f"Six parameters only ({s6['geometries']} geometries, {s6['postures']} postures): full model = PSS model to\n"
+        f"  TCP {s6['max_tcp_difference_mm']:.2e} mm, platform orientation {s6['max_orientation_error_mrad']:.2e} mrad, "
+        f"closure residual {s6['max_closure_residual_mm']:.2e} mm, readings {s6['max_reading_difference_mm']:.2e} mm"
+    )
+    print("\nOne error parameter beyond the paper's assumptions (full model minus PSS prediction):")
+    print(f"{'parameter':22} {'magnitude':>12} {'TCP [mm]':>10} {'orient. [mrad]':>14} {'closure [mm]':>12} {'readings [mm]':>13}")
+    for row in report["beyond_assumptions"]:
+        print(
+            f"{row['parameter']:22} {row['magnitude']:>8g} {row['unit']:>3} {row['max_tcp_difference_mm']:10.4f} "
+            f"{row['max_orientation_error_mrad']:14.4f} {row['closure_residual_mm']:12.2e} {row['max_reading_change_mm']:13.4f}"
+        )
+    return 0
+
+
+def _cmd_simulate(args: argparse.Namespace) -> int:
+    from .covariance import check_sigma, sample_reading_noise
+    from .gauges import READINGS, full_model_readings
+    from .measurements import write_readings
+
+    geometry = _geometry(args)
+    experiment = full_model_readings(geometry)
+    readings = experiment.readings.copy()
+    if args.sigma is not None:
+        check_sigma(args.sigma)
+        readings += sample_reading_noise(np.random.default_rng(args.seed), args.sigma * 1e-3, 1)[0]
+    comment = (
+        f"simulated by orthoglide simulate (full model; geometry: {args.geometry or 'built-in prototype'}; "
+        f"sigma: {args.sigma if args.sigma is not None else 'none'} mm; seed: {args.seed})"
+    )
+    write_readings(args.out, readings, comment=comment, force=args.force)
+    if args.json:
+        print(
+            json.dumps(
+                {
+                    "units": "mm",
+                    "readings_mm": dict(zip(READINGS, _mm(readings))),
+                    "sigma_mm": args.sigma,
+                    "closure_residual_mm": experiment.closure_residual_m * 1e3,
+                    "out": str(args.out),
+                }
+            )
+        )
+        return 0
+    print(f"Twelve gauge readings (full model), written to {args.out}")
+    print(f"{'reading':8} {'value [mm]':>12}")
+    for name, value in zip(READINGS, _mm(readings)):
+        print(f"{name:8} {value:12.6f}")
+    print(f"largest closure residual over the seven postures: {experiment.closure_residual_m * 1e3:.2e} mm")
+    return 0
+
+
+def _boundary(name: str, value_si: float) -> float:
+    from .geometry import to_boundary
+
+    return to_boundary(name, value_si)
+
+
+def _cmd_sensitivity(args: argparse.Namespace) -> int:
+    from .covariance import check_sigma, gls_covariance, least_squares_covariance
+    from .gauges import READINGS
+    from .geometry import SIX_PARAMETERS, parameter_unit
+    from .identifiability import analyse, describe_direction, scale_to_boundary_units
+    from .sensitivity import ReadingSensitivity, analytic_jacobian, resolve_parameters
+
+    geometry = _geometry(args)
+    check_sigma(args.sigma)
+    names = resolve_parameters(args.params)
+    J_si = ReadingSensitivity(geometry).jacobian(names)
+    J = scale_to_boundary_units(J_si, names)  # mm per mm or per deg
+    info = analyse(J, names)
+    analytic = None
+    if all(n in SIX_PARAMETERS for n in names):
+        columns = [SIX_PARAMETERS.index(n) for n in names]
+        analytic = scale_to_boundary_units(analytic_jacobian(geometry)[:, columns], names)
+    std, std_gls = {}, {}
+    if info.identifiable:
+        sigma = args.sigma  # mm: J is in mm per boundary unit, so V is in boundary units squared
+        V = least_squares_covariance(J, sigma)
+        W = gls_covariance(J, sigma)
+        std = dict(zip(names, np.sqrt(np.diag(V)).tolist()))
+        std_gls = dict(zip(names, np.sqrt(np.diag(W)).tolist()))
+    report = {
+        "units": "mm",
+        "parameter_units": {n: parameter_unit(n) for n in names},
+        "readings": list(READINGS),
+        "parameters": list(names),
+        "jacobian_full": J.tolist(),
+        "jacobian_analytic": None if analytic is None else analytic.tolist(),
+        "max_difference_full_vs_analytic": None if analytic is None else float(np.max(np.abs(J - analytic))),
+        "singular_values": info.singular_values.tolist(),
+        "condition_number": info.condition_number if info.identifiable else None,
+        "condition_number_normalised": info.condition_number_normalised if info.identifiable else None,
+        "rank": info.rank,
+        "base_parameters": list(info.base_parameters),
+        "identifiable_combinations": [describe_direction(v, names) for v in info.identifiable_combinations],
+        "unidentifiable_directions": [describe_direction(v, names) for v in info.unidentifiable_directions],
+        "observability": info.observability,
+        "sigma_mm": args.sigma,
+        "std_mm": {n: v for n, v in std.items() if parameter_unit(n) == "mm"},
+        "std_deg": {n: v for n, v in std.items() if parameter_unit(n) == "deg"},
+        "std_gls": std_gls,
+    }
+    if args.json:
+        print(json.dumps(report, allow_nan=False))
+        return 0
+    print(f"Reading Jacobian of the full model [mm per mm or per deg], {len(names)} parameter(s)")
+    print("reading " + " ".join(f"{n[:11]:>11}" for n in names))
+    for name, row in zip(READINGS, J):
+        print(f"{name:7} " + " ".join(_fixed(v, 11, 5) for v in row))
+    if analytic is not None:
+        print(f"eq. (11) analytic Jacobian: largest difference from the full model {report['max_difference_full_vs_analytic']:.2e}")
+    print(f"rank {info.rank} of {len(names)}; singular values " + " ".join(f"{v:.4g}" for v in info.singular_values))
+    if info.identifiable:
+        print(f"condition number {info.condition_number:.4g} (mm/mm, mm/deg scaling), {info.condition_number_normalised:.4g} (unit columns)")
+        print(f"std of the estimates for sigma = {args.sigma:g} mm (eq. 12 with the correlated noise of eq. 14; GLS):")
+        for n in names:
+            unit = parameter_unit(n)
+            print(f"  {n:22} {std[n]:10.4f} {unit}   GLS {std_gls[n]:10.4f} {unit}")
+    else:
+        print("not identifiable; unidentifiable directions:")
+        for text in report["unidentifiable_directions"]:
+            print(f"  {text}")
+    return 0
+
+
+def _cmd_calibrate(args: argparse.Namespace) -> int:
+    from .gauges import READINGS
+    from .geometry import parameter_unit
+    from .identification import identify_linear, identify_nonlinear
+    from .measurements import read_readings
+    from .paper_data import DIFFERENCES, difference_matrix, experiment_differences, experiment_readings
+    from .sensitivity import ReadingSensitivity, resolve_parameters
+
+    geometry = _geometry(args)
+    names = resolve_parameters(args.params)
+    combine, labels = None, READINGS
+    if args.paper_experiment is not None:
+        if args.paper_experiment == 1:
+            observations = experiment_differences(1) * 1e-3
+            combine, labels = difference_matrix(), DIFFERENCES
+        else:
+            observations = experiment_readings(args.paper_experiment) * 1e-3
+        source = f"paper experiment {args.paper_experiment}"
+    else:
+        observations = read_readings(args.readings)
+        source = args.readings
+    if args.method == "linear":
+        sens = ReadingSensitivity(geometry)
+        from .gauges import full_model_readings
+
+        predicted = full_model_readings(geometry, solver=sens.solver).readings
+        result = identify_linear(observations, sens.jacobian(names), names, geometry, predicted, combine)
+    else:
+        result = identify_nonlinear(observations, names, geometry, args.model, combine=combine)
+    values = {n: _boundary(n, v) for n, v in result.parameters.items()}
+    report = {
+        "units": "mm",
+        "source": source,
+        "method": args.method,
+        "model": args.model if args.method == "nonlinear" else "full (linearised)",
+        "parameter_units": {n: parameter_unit(n) for n in names},
+        "parameters": values,
+        "residual_rms_mm_before": result.rms_before * 1e3,
+        "residual_rms_mm_after": result.rms_after * 1e3,
+        "residuals_mm": dict(zip(labels, _mm(result.residuals_after))),
+    }
+    if args.json:
+        print(json.dumps(report))
+        return 0
+    print(f"Identification from {source} ({args.method}, {report['model']} model)")
+    for n, v in values.items():
+        print(f"  {n:22} {v:+10.4f} {parameter_unit(n)}")
+    print(f"residual rms: {report['residual_rms_mm_before']:.4f} mm before, {report['residual_rms_mm_after']:.4f} mm after")
+    print(f"{'reading':8} {'before [mm]':>12} {'after [mm]':>12}")
+    for label, b, a in zip(labels, _mm(result.residuals_before), _mm(result.residuals_after)):
+        print(f"{label:8} {b:12.4f} {a:12.4f}")
     return 0
 
 

@@ -20,7 +20,7 @@ import numpy as np
 from .closure import ClosureSolver
 from .geometry import Geometry
 from .model import OrthoglideModel
-from .postures import commanded_actuators, frame_position, solve_postures
+from .postures import POSTURES, commanded_actuators, frame_position, solve_postures
 from .pss import PSSModel
 
 #: The twelve readings in the order of eq. (11).
@@ -69,6 +69,29 @@ def readings_from_midlines(midlines: dict[str, tuple[np.ndarray, np.ndarray]]) -
     return out
 
 
+def readings_jacobian_from_midlines(
+    midlines: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]],
+) -> np.ndarray:
+    """Chain rule of :func:`readings_from_midlines` (12 x k).
+
+    Args:
+        midlines: ``{"<posture>:<leg>": (B, dB, C, dC)}``, ``dB`` and ``dC`` of shape
+            (3, k): the derivatives of the midline ends w.r.t. k parameters.
+    """
+    rows = []
+    for name in READINGS:
+        leg_axis, direction = reading_axes(name)
+        leg = "xyz"[leg_axis]
+        B0, dB0, C0, dC0 = midlines[f"Zero:{leg}"]
+        B, dB, C, dC = midlines[f"{reading_posture(name)}:{leg}"]
+        g, dg = 0.5 * (B0 + C0), 0.5 * (dB0 + dC0)
+        span = C[leg_axis] - B[leg_axis]
+        mu = (g[leg_axis] - B[leg_axis]) / span
+        dmu = (dg[leg_axis] - dB[leg_axis] - mu * (dC[leg_axis] - dB[leg_axis])) / span
+        rows.append(dB[direction] + dmu * (C[direction] - B[direction]) + mu * (dC[direction] - dB[direction]) - dg[direction])
+    return np.array(rows)
+
+
 class GaugeExperiment(NamedTuple):
     """Simulated readings and the postures they came from.
 
@@ -109,7 +132,7 @@ def pss_midlines(geometry: Geometry) -> dict[str, tuple[np.ndarray, np.ndarray]]
     """
     pss = PSSModel.from_geometry(geometry)
     out = {}
-    for posture in ("Zero", "XMax", "XMin", "YMax", "YMin", "ZMax", "ZMin"):
+    for posture in POSTURES:
         rho = commanded_actuators(geometry, posture)
         p = pss.direct_kinematics(rho)
         for i, leg in enumerate("xyz"):
@@ -120,3 +143,20 @@ def pss_midlines(geometry: Geometry) -> dict[str, tuple[np.ndarray, np.ndarray]]
 def pss_readings(geometry: Geometry) -> np.ndarray:
     """The twelve readings [m] from the PSS model (six parameters only)."""
     return readings_from_midlines(pss_midlines(geometry))
+
+
+def pss_readings_jacobian(geometry: Geometry) -> np.ndarray:
+    """d(readings)/d(drho_x..z, dL_x..z) of the PSS model at ``geometry`` (12 x 6), by
+    eq. (5) for the TCP and ``d(a_i e_i) / d(drho_i) = e_i`` for the carriage point."""
+    pss = PSSModel.from_geometry(geometry)
+    mid = {}
+    for posture in POSTURES:
+        rho = commanded_actuators(geometry, posture)
+        p = pss.direct_kinematics(rho)
+        J_rho, J_L = pss.jacobians(p, rho)
+        dC = np.hstack([J_rho, J_L])
+        for i, leg in enumerate("xyz"):
+            dB = np.zeros((3, 6))
+            dB[i, i] = 1.0
+            mid[f"{posture}:{leg}"] = ((rho[i] + geometry.drho[i]) * np.eye(3)[i], dB, p, dC)
+    return readings_jacobian_from_midlines(mid)

@@ -35,10 +35,10 @@ import yaml
 
 from .closure import ClosureSolver
 from .errors import GeometryError
-from .gauges import READINGS, reading_axes, reading_posture
+from .gauges import READINGS, reading_axes, readings_jacobian_from_midlines
 from .geometry import PARAMETERS, SIX_PARAMETERS, Geometry
 from .model import OrthoglideModel
-from .postures import POSTURES, posture_angle, solve_postures
+from .postures import posture_angle, solve_postures
 from .urdf import generate_sidecar, generate_urdf, virtual_joint_coefficients
 
 
@@ -164,19 +164,9 @@ class ReadingSensitivity:
         C = self.coefficients(names)
         mid = {}
         for sol in solve_postures(self.geometry, solver=self.solver):
-            mid[sol.name] = self.midline_jacobians(sol.closure.q, C)
-        out = np.zeros((len(READINGS), len(names)))
-        for k, name in enumerate(READINGS):
-            leg_axis, direction = reading_axes(name)
-            leg = "xyz"[leg_axis]
-            B0, dB0, C0, dC0 = mid["Zero"][leg]
-            B, dB, Cp, dC = mid[reading_posture(name)][leg]
-            g, dg = 0.5 * (B0 + C0), 0.5 * (dB0 + dC0)
-            span = Cp[leg_axis] - B[leg_axis]
-            mu = (g[leg_axis] - B[leg_axis]) / span
-            dmu = (dg[leg_axis] - dB[leg_axis]) / span - mu * (dC[leg_axis] - dB[leg_axis]) / span
-            out[k] = dB[direction] + dmu * (Cp[direction] - B[direction]) + mu * (dC[direction] - dB[direction]) - dg[direction]
-        return out
+            for leg, ends in self.midline_jacobians(sol.closure.q, C).items():
+                mid[f"{sol.name}:{leg}"] = ends
+        return readings_jacobian_from_midlines(mid)
 
 
-__all__ = ["analytic_jacobian", "resolve_parameters", "ReadingSensitivity", "POSTURES"]
+__all__ = ["analytic_jacobian", "resolve_parameters", "ReadingSensitivity"]

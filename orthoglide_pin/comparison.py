@@ -1,0 +1,135 @@
+"""Full multibody model versus the simplified PSS model.
+
+Two questions:
+
+1. With only the six parameters of the paper, do the two models agree? (They must, to
+   solver precision: the PSS model is exact under the paper's assumptions.)
+2. With one error parameter beyond those assumptions, how far is the PSS prediction
+   (which cannot see it) from the real mechanism: TCP, platform orientation, loop
+   closure residual, and the twelve gauge readings?
+
+Workspace samples: a grid of the actuator box (``grid`` values per actuator between the
+limits) plus the seven calibration postures.
+"""
+
+from __future__ import annotations
+
+import itertools
+from typing import NamedTuple
+
+import numpy as np
+import pinocchio as pin
+
+from .closure import ClosureSolver
+from .gauges import full_model_readings, pss_readings
+from .geometry import ERROR_PARAMETERS, PROTOTYPE, Geometry, from_boundary, parameter_unit
+from .model import OrthoglideModel
+from .postures import POSTURES, commanded_actuators
+from .pss import PSSModel
+
+#: Default magnitudes of the error parameters, in their boundary units.
+DEFAULT_MAGNITUDES = {"mm": (0.05, 0.1, 0.5), "deg": (0.05, 0.1, 0.5)}
+
+
+def workspace_samples(geometry: Geometry, grid: int = 3) -> np.ndarray:
+    """Actuator values [m] (N x 3): a grid of the actuator box and the seven postures."""
+    if grid < 2:
+        raise ValueError("grid must be at least 2")
+    axis = geometry.L + np.linspace(geometry.rho_min, geometry.rho_max, grid)
+    box = np.array(list(itertools.product(axis, axis, axis)))
+    postures = np.array([commanded_actuators(geometry, name) for name in POSTURES])
+    return np.vstack([box, postures])
+
+
+class Discrepancy(NamedTuple):
+    """Full model minus PSS prediction over a set of postures (SI units).
+
+    Attributes:
+        max_tcp_difference_m: Largest TCP distance between the two models [m].
+        max_orientation_error_rad: Largest platform rotation angle [rad].
+        max_closure_residual_m: Largest closure residual of the full model [m].
+        max_reading_difference_m: Largest change of a gauge reading [m].
+        postures: Number of postures compared.
+    """
+
+    max_tcp_difference_m: float
+    max_orientation_error_rad: float
+    max_closure_residual_m: float
+    max_reading_difference_m: float
+    postures: int
+
+
+def discrepancy(geometry: Geometry, grid: int = 3, pss_geometry: Geometry | None = None) -> Discrepancy:
+    """Full model of ``geometry`` against the PSS model of ``pss_geometry``'s six parameters.
+
+    ``pss_geometry`` defaults to ``geometry`` (the PSS model ignores what it cannot see).
+    """
+    pss_geometry = pss_geometry or geometry
+    pss = PSSModel.from_geometry(pss_geometry)
+    solver = ClosureSolver(OrthoglideModel.from_geometry(geometry))
+    model, data = solver.model, solver.model.createData()
+    tcp_id = solver.omodel.frame_id("tcp")
+    samples = workspace_samples(geometry, grid)
+    predicted = pss.direct_kinematics(samples)
+    tcp_diff = angle = residual = 0.0
+    q = None
+    for rho, p_pss in zip(samples, predicted):
+        result = solver.solve(rho)
+        q = result.q
+        pin.forwardKinematics(model, data, q)
+        placement = pin.updateFramePlacement(model, data, tcp_id)
+        tcp_diff = max(tcp_diff, float(np.linalg.norm(placement.translation - p_pss)))
+        angle = max(angle, float(np.linalg.norm(pin.log3(placement.rotation))))
+        residual = max(residual, result.residual_m)
+    readings = full_model_readings(geometry, solver=solver).readings
+    reading_diff = float(np.max(np.abs(readings - pss_readings(pss_geometry))))
+    return Discrepancy(tcp_diff, angle, residual, reading_diff, len(samples))
+
+
+def random_six_parameter_geometry(rng: np.random.Generator, base: Geometry = PROTOTYPE, scale_m: float = 0.005) -> Geometry:
+    """``base`` with encoder offsets and leg-length deviations uniform in +-scale."""
+    return base.replace(drho=tuple(rng.uniform(-scale_m, scale_m, 3)), dL=tuple(rng.uniform(-scale_m, scale_m, 3)))
+
+
+def six_parameter_agreement(base: Geometry = PROTOTYPE, samples: int = 20, seed: int = 0, grid: int = 3) -> Discrepancy:
+    """Worst full-vs-PSS discrepancy over ``base`` and ``samples`` random six-parameter draws."""
+    base = base.nominal_with(drho=base.drho, dL=base.dL)
+    rng = np.random.default_rng(seed)
+    geometries = [base] + [random_six_parameter_geometry(rng, base) for _ in range(samples)]
+    results = [discrepancy(g, grid) for g in geometries]
+    return Discrepancy(
+        max(r.max_tcp_difference_m for r in results),
+        max(r.max_orientation_error_rad for r in results),
+        max(r.max_closure_residual_m for r in results),
+        max(r.max_reading_difference_m for r in results),
+        sum(r.postures for r in results),
+    )
+
+
+class ErrorEffect(NamedTuple):
+    """Effect of one error parameter at one magnitude (boundary units in ``unit``)."""
+
+    parameter: str
+    magnitude: float
+    unit: str
+    discrepancy: Discrepancy
+
+
+def beyond_assumptions(
+    base: Geometry = PROTOTYPE,
+    parameters: tuple[str, ...] = ERROR_PARAMETERS,
+    magnitudes: dict[str, tuple[float, ...]] | None = None,
+    grid: int = 3,
+    progress=None,
+) -> list[ErrorEffect]:
+    """Discrepancy caused by each error parameter alone, at each magnitude."""
+    magnitudes = magnitudes or DEFAULT_MAGNITUDES
+    out = []
+    for name in parameters:
+        unit = parameter_unit(name)
+        for value in magnitudes[unit]:
+            geometry = base.with_parameter(name, base.parameter(name) + from_boundary(name, value))
+            out.append(ErrorEffect(name, value, unit, discrepancy(geometry, grid, pss_geometry=base)))
+            if progress is not None:
+                progress()
+    return out

@@ -1,0 +1,174 @@
+"""Identification of geometric parameters from the twelve gauge readings.
+
+* :func:`identify_linear`: the pseudoinverse of a reading Jacobian (eq. 11 or the full
+  model's), valid for small deviations from the geometry it was computed at;
+* :func:`identify_nonlinear`: ``scipy.optimize.least_squares`` fitting the full model's
+  (or the PSS model's) readings to the measured ones, with the exact Jacobian.
+
+A parameter set the readings cannot identify raises :class:`IdentifiabilityError`
+naming the unidentifiable combination, instead of returning a number.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+import scipy.optimize
+
+from .errors import OrthoglideError
+from .gauges import READINGS, full_model_readings, pss_readings, pss_readings_jacobian
+from .geometry import SIX_PARAMETERS, Geometry
+from .identifiability import analyse, describe_direction, scale_to_boundary_units
+from .sensitivity import ReadingSensitivity, resolve_parameters
+
+
+class IdentifiabilityError(OrthoglideError):
+    """The readings cannot identify the requested parameter set."""
+
+
+class IdentificationResult(NamedTuple):
+    """Identified parameters and residuals.
+
+    Attributes:
+        parameters: ``{name: value}`` in SI (m or rad), deviations from the start geometry.
+        residuals_before: Readings minus the start geometry's prediction [m].
+        residuals_after: Readings minus the identified geometry's prediction [m].
+        geometry: The start geometry with the identified parameters.
+        iterations: Function evaluations (nonlinear) or 1 (linear).
+    """
+
+    parameters: dict[str, float]
+    residuals_before: np.ndarray
+    residuals_after: np.ndarray
+    geometry: Geometry
+    iterations: int
+
+    @property
+    def rms_before(self) -> float:
+        return float(np.sqrt(np.mean(self.residuals_before**2)))
+
+    @property
+    def rms_after(self) -> float:
+        return float(np.sqrt(np.mean(self.residuals_after**2)))
+
+
+def check_readings(readings: np.ndarray, count: int = len(READINGS)) -> np.ndarray:
+    """Readings as a float array of ``count`` finite values, or a clear error."""
+    readings = np.asarray(readings, dtype=float)
+    if readings.shape != (count,):
+        raise OrthoglideError(f"expected {count} readings, got shape {readings.shape}")
+    if not np.all(np.isfinite(readings)):
+        bad = [str(k) for k, v in enumerate(readings) if not math.isfinite(v)]
+        raise OrthoglideError(f"non-finite reading(s) at position(s) {', '.join(bad)}")
+    return readings
+
+
+def _combination(combine: np.ndarray | None) -> np.ndarray:
+    return np.eye(len(READINGS)) if combine is None else np.asarray(combine, dtype=float)
+
+
+def require_identifiable(jacobian_si: np.ndarray, names: tuple[str, ...]) -> None:
+    """Raise :class:`IdentifiabilityError` if the Jacobian's columns are dependent."""
+    info = analyse(scale_to_boundary_units(jacobian_si, names), names)
+    if not info.identifiable:
+        combos = "; ".join(describe_direction(d, names) for d in info.unidentifiable_directions)
+        raise IdentifiabilityError(
+            f"the readings cannot identify {{{', '.join(names)}}}: rank {info.rank} < {len(names)}; "
+            f"unidentifiable combination(s): {combos}"
+        )
+
+
+def _with_parameters(geometry: Geometry, names: tuple[str, ...], values: np.ndarray) -> Geometry:
+    for name, value in zip(names, values):
+        geometry = geometry.with_parameter(name, geometry.parameter(name) + float(value))
+    return geometry
+
+
+def identify_linear(
+    readings: np.ndarray,
+    jacobian_si: np.ndarray,
+    names: tuple[str, ...] | str = SIX_PARAMETERS,
+    start: Geometry | None = None,
+    predicted: np.ndarray | None = None,
+    combine: np.ndarray | None = None,
+) -> IdentificationResult:
+    """Pseudoinverse of the Jacobian: ``theta = J^+ (readings - predicted)``.
+
+    Args:
+        readings: The observations [m]: the twelve readings in :data:`READINGS` order,
+            or ``combine @ readings`` when ``combine`` is given.
+        jacobian_si: Reading Jacobian (12 x k) for the parameter names, SI.
+        names: Parameter names (columns of the Jacobian).
+        start: Geometry the Jacobian belongs to (default: the prototype).
+        predicted: Twelve readings of ``start`` (default: zero, as for a nominal geometry).
+        combine: Optional (m x 12) matrix of observed combinations of readings (e.g. the
+            differences of Table 1).
+    """
+    from .geometry import PROTOTYPE
+
+    names = resolve_parameters(names)
+    S = _combination(combine)
+    readings = check_readings(readings, S.shape[0])
+    J = S @ np.asarray(jacobian_si)
+    require_identifiable(J, names)
+    before = readings - (np.zeros(S.shape[0]) if predicted is None else S @ predicted)
+    theta = np.linalg.lstsq(J, before, rcond=None)[0]
+    after = before - J @ theta
+    start = start or PROTOTYPE
+    return IdentificationResult(dict(zip(names, map(float, theta))), before, after, _with_parameters(start, names, theta), 1)
+
+
+def identify_nonlinear(
+    readings: np.ndarray,
+    names: tuple[str, ...] | str = SIX_PARAMETERS,
+    start: Geometry | None = None,
+    model: str = "full",
+    tolerance: float = 1e-15,
+    combine: np.ndarray | None = None,
+) -> IdentificationResult:
+    """Fit the full (or PSS) model's readings to ``readings`` with scipy's least_squares.
+
+    Args:
+        readings: The twelve readings [m].
+        names: Parameters to identify (the others stay at ``start``'s values).
+        start: Start geometry (default: the prototype).
+        model: ``"full"`` (closed-chain Pinocchio model) or ``"pss"`` (six parameters only).
+        tolerance: ``xtol``/``ftol``/``gtol`` of least_squares.
+        combine: Optional (m x 12) matrix of observed combinations of readings.
+    """
+    from .geometry import PROTOTYPE
+
+    names = resolve_parameters(names)
+    S = _combination(combine)
+    readings = check_readings(readings, S.shape[0])
+    start = start or PROTOTYPE
+    if model == "pss":
+        extra = [n for n in names if n not in SIX_PARAMETERS]
+        if extra:
+            raise OrthoglideError(f"the PSS model has only the six parameters; not {', '.join(extra)}")
+        columns = [SIX_PARAMETERS.index(n) for n in names]
+        predict = pss_readings
+        derivative = lambda g: pss_readings_jacobian(g)[:, columns]  # noqa: E731
+    elif model == "full":
+        predict = lambda g: full_model_readings(g).readings  # noqa: E731
+        derivative = lambda g: ReadingSensitivity(g).jacobian(names)  # noqa: E731
+    else:
+        raise OrthoglideError(f"model must be 'full' or 'pss', got {model!r}")
+    require_identifiable(S @ derivative(start), names)
+    before = readings - S @ predict(start)
+
+    def residual(theta: np.ndarray) -> np.ndarray:
+        return S @ predict(_with_parameters(start, names, theta)) - readings
+
+    def jac(theta: np.ndarray) -> np.ndarray:
+        return S @ derivative(_with_parameters(start, names, theta))
+
+    fit = scipy.optimize.least_squares(
+        residual, np.zeros(len(names)), jac=jac, method="lm", xtol=tolerance, ftol=tolerance, gtol=tolerance
+    )
+    if not fit.success:
+        raise OrthoglideError(f"nonlinear identification failed: {fit.message}")
+    geometry = _with_parameters(start, names, fit.x)
+    return IdentificationResult(dict(zip(names, map(float, fit.x))), before, -fit.fun, geometry, int(fit.nfev))

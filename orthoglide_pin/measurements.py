@@ -1,0 +1,101 @@
+"""Reading files: the twelve gauge readings as CSV.
+
+Format (UTF-8, comma-separated), one header line then one row per reading, in any
+order, every one of the twelve names exactly once::
+
+    reading,value_mm
+    xy+,-0.19
+    yx+,0.08
+    ...
+
+Values are in mm. Lines starting with ``#`` are comments. The file is only read.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import os
+from pathlib import Path
+
+import numpy as np
+
+from .errors import OrthoglideError
+from .gauges import READINGS
+
+HEADER = ("reading", "value_mm")
+
+
+class MeasurementError(OrthoglideError, ValueError):
+    """A readings file is malformed (names, header, values)."""
+
+
+def parse_readings(text: str, source: str = "readings") -> np.ndarray:
+    """Twelve readings [m] in READINGS order from CSV text (values in mm)."""
+    lines = [line for line in text.splitlines() if line.strip() and not line.lstrip().startswith("#")]
+    if not lines:
+        raise MeasurementError(f"{source}: empty file")
+    rows = list(csv.reader(io.StringIO("\n".join(lines))))
+    header = tuple(cell.strip() for cell in rows[0])
+    if header != HEADER:
+        raise MeasurementError(f"{source}: header must be 'reading,value_mm' (values in mm), got {','.join(header)!r}")
+    values: dict[str, float] = {}
+    for number, row in enumerate(rows[1:], start=2):
+        if len(row) != 2:
+            raise MeasurementError(f"{source}: data line {number}: expected 2 fields, got {len(row)}")
+        name, text_value = row[0].strip(), row[1].strip()
+        if name not in READINGS:
+            raise MeasurementError(f"{source}: unknown reading {name!r}; known: {' '.join(READINGS)}")
+        if name in values:
+            raise MeasurementError(f"{source}: reading {name!r} appears twice")
+        try:
+            value = float(text_value)
+        except ValueError:
+            raise MeasurementError(f"{source}: reading {name!r}: {text_value!r} is not a number") from None
+        if not math.isfinite(value):
+            raise MeasurementError(f"{source}: reading {name!r} is {text_value} (not finite)")
+        values[name] = value
+    missing = [n for n in READINGS if n not in values]
+    if missing:
+        raise MeasurementError(f"{source}: missing reading(s) {' '.join(missing)}")
+    return np.array([values[n] for n in READINGS]) * 1e-3
+
+
+def read_readings(path: str | Path) -> np.ndarray:
+    """Twelve readings [m] from a CSV file (mm)."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise MeasurementError(f"cannot read {path}: {exc.strerror}") from None
+    except UnicodeDecodeError:
+        raise MeasurementError(f"{path}: not a UTF-8 text file") from None
+    return parse_readings(text, str(path))
+
+
+def format_readings(readings_m: np.ndarray, comment: str | None = None) -> str:
+    """CSV text of twelve readings given in metres (written in mm)."""
+    out = io.StringIO()
+    if comment:
+        for line in comment.splitlines():
+            out.write(f"# {line}\n")
+    out.write(",".join(HEADER) + "\n")
+    for name, value in zip(READINGS, np.asarray(readings_m)):
+        out.write(f"{name},{value * 1e3:.9f}\n")
+    return out.getvalue()
+
+
+def write_readings(path: str | Path, readings_m: np.ndarray, comment: str | None = None, force: bool = False) -> None:
+    """Write a readings CSV; refuse to overwrite an existing file unless ``force``."""
+    path = Path(path)
+    if path.exists() and not force:
+        raise MeasurementError(f"refusing to overwrite {path} (use --force)")
+    text = format_readings(readings_m, comment)
+    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
+    try:
+        tmp.write_text(text, encoding="utf-8")
+        os.replace(tmp, path)
+    except OSError as exc:
+        tmp.unlink(missing_ok=True)
+        raise MeasurementError(f"cannot write {path}: {exc.strerror}") from None
