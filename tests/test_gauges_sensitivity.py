@@ -1,0 +1,91 @@
+import numpy as np
+import pytest
+
+from orthoglide_pin import PROTOTYPE
+from orthoglide_pin.gauges import (
+    READINGS,
+    full_model_readings,
+    pss_readings,
+    pss_readings_jacobian,
+    reading_axes,
+    reading_posture,
+)
+from orthoglide_pin.geometry import PARAMETERS, SIX_PARAMETERS, GeometryError, parameter_unit
+from orthoglide_pin.sensitivity import ReadingSensitivity, analytic_jacobian, resolve_parameters
+
+from .utils import random_six_parameters
+
+
+def test_reading_names_follow_eq11():
+    assert READINGS == ("xy+", "yx+", "xy-", "yx-", "yz+", "zy+", "yz-", "zy-", "xz+", "zx+", "xz-", "zx-")
+    assert reading_posture("xy+") == "YMax" and reading_posture("zx-") == "XMin"
+    assert reading_axes("xy+") == (1, 0)  # Y leg, measured along x
+    with pytest.raises(ValueError):
+        reading_posture("xx+")
+
+
+def test_nominal_machine_reads_zero():
+    experiment = full_model_readings(PROTOTYPE)
+    assert np.max(np.abs(experiment.readings)) < 1e-15
+    assert experiment.exact
+
+
+@pytest.mark.parametrize("draw", range(5))
+def test_full_model_readings_equal_pss_readings_for_six_parameters(draw):
+    geometry = random_six_parameters(np.random.default_rng(100 + draw))
+    full = full_model_readings(geometry)
+    pss = pss_readings(geometry)
+    assert np.max(np.abs(pss)) > 1e-4  # the draw really moves the readings (> 0.1 mm)
+    assert np.max(np.abs(full.readings - pss)) < 1e-12  # 1e-9 mm
+
+
+def test_eq11_equals_the_full_model_jacobian_at_the_nominal_geometry():
+    J_full = ReadingSensitivity(PROTOTYPE).jacobian(SIX_PARAMETERS)
+    np.testing.assert_allclose(J_full, analytic_jacobian(PROTOTYPE), rtol=0, atol=1e-13)
+
+
+def test_eq11_structure_by_hand_at_xmax():
+    # Delta y_x^+ = (0.5 + S) T drho_x + S drho_y - (0.5 + S) T dL_x - ((0.5 + S)/C - 0.5) dL_y
+    import math
+
+    alpha = math.asin(PROTOTYPE.rho_max / PROTOTYPE.L)
+    S, C, T = math.sin(alpha), math.cos(alpha), math.tan(alpha)
+    row = analytic_jacobian(PROTOTYPE)[READINGS.index("yx+")]
+    np.testing.assert_allclose(row, [(0.5 + S) * T, S, 0, -(0.5 + S) * T, -((0.5 + S) / C - 0.5), 0], atol=1e-15)
+
+
+def fd_reading_jacobian(geometry, names, eps=1e-6):
+    cols = []
+    for name in names:
+        plus = full_model_readings(geometry.with_parameter(name, geometry.parameter(name) + eps)).readings
+        minus = full_model_readings(geometry.with_parameter(name, geometry.parameter(name) - eps)).readings
+        cols.append((plus - minus) / (2 * eps))
+    return np.stack(cols, axis=1)
+
+
+def test_exact_jacobian_matches_finite_differences_of_closed_chain_solves_for_every_parameter(rng):
+    geometry = random_six_parameters(rng)
+    names = tuple(PARAMETERS)
+    J = ReadingSensitivity(geometry).jacobian(names)
+    J_fd = fd_reading_jacobian(geometry, names)
+    # FD error: truncation ~eps^2 * 1e2, rounding ~1e-16 / eps; both below 1e-9
+    np.testing.assert_allclose(J, J_fd, rtol=0, atol=1e-9)
+    assert np.all(np.max(np.abs(J), axis=0) > 1e-4)  # every parameter moves some reading
+
+
+def test_pss_chain_rule_jacobian_matches_the_full_model_away_from_nominal(rng):
+    geometry = random_six_parameters(rng)
+    np.testing.assert_allclose(ReadingSensitivity(geometry).jacobian(SIX_PARAMETERS), pss_readings_jacobian(geometry), atol=1e-13)
+
+
+def test_parameter_sets():
+    assert resolve_parameters("all") == SIX_PARAMETERS
+    assert resolve_parameters("rho") == ("drho_x", "drho_y", "drho_z")
+    assert resolve_parameters("L") == ("dL_x", "dL_y", "dL_z")
+    assert resolve_parameters("extended") == tuple(PARAMETERS)
+    assert resolve_parameters("drho_x, axis_tilt_y_b") == ("drho_x", "axis_tilt_y_b")
+    with pytest.raises(GeometryError, match="unknown"):
+        resolve_parameters("drho_x,foo")
+    with pytest.raises(GeometryError, match="twice"):
+        resolve_parameters("drho_x,drho_x")
+    assert {parameter_unit(n) for n in PARAMETERS} == {"mm", "deg"}
