@@ -21,6 +21,7 @@ from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
+from scipy.linalg.lapack import dposv as _dposv
 
 from .errors import ActuatorRangeError, ClosureError
 from .geometry import Geometry
@@ -87,10 +88,39 @@ class ClosureSolver:
             start += size
         self.n_rows = start
         self._weld = [k == "6d" for k in omodel.constraint_kinds]
+        self._guess = np.zeros(self.model.nq)
+        self._diagonal = np.diag_indices(omodel.passive.size)
+        self._leg_base = [int(k) for k in omodel.actuated]
         self._residual = np.zeros(self.n_rows)
         self._jacobian = np.zeros((self.n_rows, self.model.nv))
 
     # ---- evaluation --------------------------------------------------------
+    def residual(self, q: np.ndarray) -> np.ndarray:
+        """Weighted closure residual (rows, m) at ``q``; leaves the constraint data at ``q``."""
+        model, data = self.model, self.data
+        pin.forwardKinematics(model, data, q)
+        r, w = self._residual, self.angle_weight
+        for cm, cd, rows, weld in zip(self.omodel.constraints, self.cdatas, self.slices, self._weld):
+            cm.calc(model, data, cd)
+            r[rows] = cd.constraint_position_error
+            if weld:
+                r[rows.start + 3 : rows.stop] *= w
+        return r
+
+    def _jacobian_at_last_residual(self, q: np.ndarray) -> np.ndarray:
+        # Same q as the last residual() call: its constraint data are current.
+        model, data = self.model, self.data
+        pin.computeJointJacobians(model, data, q)
+        J, w = self._jacobian, self.angle_weight
+        for cm, cd, rows, weld in zip(self.omodel.constraints, self.cdatas, self.slices, self._weld):
+            if weld:
+                c1Mc2 = cd.c1Mc2
+                J[rows] = pin.Jlog6(c1Mc2) @ c1Mc2.inverse().action @ cm.jacobian(model, data, cd)
+                J[rows.start + 3 : rows.stop] *= w
+            else:
+                J[rows] = cm.jacobian(model, data, cd)
+        return J
+
     def evaluate(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Weighted residual (rows) and its exact Jacobian w.r.t. all joints at ``q``.
 
@@ -99,32 +129,20 @@ class ClosureSolver:
         placement it becomes the derivative of the ``log6`` residual itself (checked
         against finite differences in the tests).
         """
-        model, data = self.model, self.data
-        pin.computeJointJacobians(model, data, q)
-        r, J, w = self._residual, self._jacobian, self.angle_weight
-        for cm, cd, rows, weld in zip(self.omodel.constraints, self.cdatas, self.slices, self._weld):
-            cm.calc(model, data, cd)
-            r[rows] = cd.constraint_position_error
-            if weld:
-                c1Mc2 = cd.c1Mc2
-                J[rows] = pin.Jlog6(c1Mc2) @ c1Mc2.inverse().action @ cm.jacobian(model, data, cd)
-                r[rows.start + 3 : rows.stop] *= w
-                J[rows.start + 3 : rows.stop] *= w
-            else:
-                J[rows] = cm.jacobian(model, data, cd)
-        return r, J
+        r = self.residual(q)
+        return r, self._jacobian_at_last_residual(q)
 
     def errors(self, q: np.ndarray) -> tuple[float, float]:
         """Largest translation error [m] and weld rotation error [rad] at ``q``."""
-        r, _ = self.evaluate(q)
-        return self._split_errors(r)
+        return self._split_errors(self.residual(q))
 
     def _split_errors(self, r: np.ndarray) -> tuple[float, float]:
         point, angle = 0.0, 0.0
+        values = r.tolist()
         for rows, weld in zip(self.slices, self._weld):
-            point = max(point, float(np.linalg.norm(r[rows.start : rows.start + 3])))
+            point = max(point, math.hypot(*values[rows.start : rows.start + 3]))
             if weld:
-                angle = max(angle, float(np.linalg.norm(r[rows.start + 3 : rows.stop])) / self.angle_weight)
+                angle = max(angle, math.hypot(*values[rows.start + 3 : rows.stop]) / self.angle_weight)
         return point, angle
 
     # ---- warm start ---------------------------------------------------------
@@ -138,21 +156,19 @@ class ClosureSolver:
         if self.pss is None:
             raise ClosureError("a warm start needs the geometry (or pass q0)", math.nan, self.tolerance)
         geometry: Geometry = self.omodel.geometry  # type: ignore[assignment]
-        rho = np.asarray(rho, dtype=float)
-        p = self.pss.direct_kinematics(rho, check_limits=False)
-        q = np.zeros(self.model.nq)
+        p = self.pss.direct_kinematics(rho, check_limits=False).tolist()
+        q = self._guess
         for i in range(3):
-            a = rho[i] + geometry.drho[i]
-            B = a + geometry.r
-            C = p + geometry.r * np.eye(3)[i]
-            v = LEG_FRAMES[i].T @ (C - B * np.eye(3)[i])
-            v /= np.linalg.norm(v)
-            phi = math.asin(max(-1.0, min(1.0, v[2])))
-            theta = math.atan2(-v[1], -v[0])
-            base = self.omodel.actuated[i]
+            a = float(rho[i]) + geometry.drho[i]
+            # Leg direction p - a e_i in the leg frame (x, a, b) = world (i, i+1, i+2).
+            vx, va, vb = p[i] - a, p[(i + 1) % 3], p[(i + 2) % 3]
+            phi = math.asin(max(-1.0, min(1.0, vb / math.sqrt(vx * vx + va * va + vb * vb))))
+            theta = math.atan2(-va, -vx)
+            base = self._leg_base[i]
             # Joint order of one leg in the tree: actuator, carriage revolute, pa1, pa2,
             # platform revolute, pa3 (depth-first order of the URDF).
-            q[base : base + 6] = (rho[i] - geometry.L, theta, phi, -phi, -theta, phi)
+            q[base : base + 6] = (float(rho[i]) - geometry.L, theta, phi, -phi, -theta, phi)
+        q = q.copy()
         return q
 
     # ---- solve ---------------------------------------------------------------
@@ -205,18 +221,27 @@ class ClosureSolver:
         passive = self.omodel.passive
         residual = math.inf
         for iteration in range(self.max_iterations + 1):
-            r, J = self.evaluate(q)
-            residual = float(np.linalg.norm(r))
+            r = self.residual(q)
+            residual = math.sqrt(float(r @ r))
             if not math.isfinite(residual):
                 break
             if residual < self.tolerance:
                 return self._result(q, r, residual, iteration, True)
             if iteration == self.max_iterations:
                 break
-            Jp = J[:, passive]
-            step = np.linalg.lstsq(Jp, -r, rcond=1e-10)[0]
+            Jp = self._jacobian_at_last_residual(q)[:, passive]
+            # Normal equations (Cholesky), the diagonal raised by a relative 1e-12
+            # (Levenberg): redundant rows do not matter to them; if they are not positive
+            # definite (a singular posture), the minimum-norm SVD step is taken instead.
+            H = Jp.T @ Jp
+            gradient = Jp.T @ r
+            H[self._diagonal] *= 1.0 + 1e-12
+            _, step, info = _dposv(H, gradient)
+            if info != 0:  # not positive definite: fall back on the SVD
+                step = np.linalg.lstsq(Jp, r, rcond=1e-10)[0]
+            step = -step
             # Stationary least-squares closure: the gradient vanishes (to rounding).
-            if np.linalg.norm(Jp.T @ r) <= 1e-13 * (1.0 + residual) or np.linalg.norm(step) < 1e-14:
+            if math.sqrt(float(gradient @ gradient)) <= 1e-13 * (1.0 + residual) or math.sqrt(float(step @ step)) < 1e-14:
                 if strict:
                     raise ClosureError(
                         f"the loops do not close exactly: least-squares residual {residual * 1e3:.3g} mm "

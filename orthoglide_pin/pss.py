@@ -23,6 +23,7 @@ Where this module departs from the printed reference (each checked numerically i
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -127,6 +128,8 @@ class PSSModel:
         a = rho + np.asarray(self.drho)
         if np.any(np.abs(a) < 1e-12):
             raise UnreachableError("a carriage coordinate rho_i + drho_i is zero: eq. (4) is singular there")
+        if a.ndim == 1:
+            return np.array(self._direct_kinematics_one(*a.tolist()))
         L2 = np.square(self.leg_lengths)
         a2 = a * a
         pair = np.stack([a2[..., 1] * a2[..., 2], a2[..., 2] * a2[..., 0], a2[..., 0] * a2[..., 1]], axis=-1)
@@ -141,6 +144,23 @@ class PSSModel:
         sq = np.sqrt(disc)
         t = np.where(B < 0.0, 2.0 * C / (-B + sq), (-B - sq) / (2.0 * A))
         return a / 2.0 + (t[..., None] - L2 / 2.0) / a
+
+    def _direct_kinematics_one(self, ax: float, ay: float, az: float) -> tuple[float, float, float]:
+        # The same computation as the vectorised path, on Python floats: a single
+        # posture (the closure solver's warm start) costs microseconds instead of tens.
+        Lx2, Ly2, Lz2 = (v * v for v in self.leg_lengths)
+        x2, y2, z2 = ax * ax, ay * ay, az * az
+        pyz, pzx, pxy = y2 * z2, z2 * x2, x2 * y2
+        prod = x2 * y2 * z2
+        A = pyz + pzx + pxy
+        B = prod - (Lx2 * pyz + Ly2 * pzx + Lz2 * pxy)
+        C = prod * ((x2 + y2 + z2) / 4.0 - (Lx2 + Ly2 + Lz2) / 2.0) + (Lx2 * Lx2 * pyz + Ly2 * Ly2 * pzx + Lz2 * Lz2 * pxy) / 4.0
+        disc = B * B - 4.0 * A * C
+        if disc < 0.0:
+            raise UnreachableError(f"actuator values with no assembly: {[round(v * 1e3, 6) for v in (ax, ay, az)]} mm (with offsets)")
+        sq = math.sqrt(disc)
+        t = 2.0 * C / (-B + sq) if B < 0.0 else (-B - sq) / (2.0 * A)
+        return tuple(a / 2.0 + (t - L2 / 2.0) / a for a, L2 in ((ax, Lx2), (ay, Ly2), (az, Lz2)))  # type: ignore[return-value]
 
     def jacobians(self, p: np.ndarray, rho: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Eq. (5): ``dp/d(drho)`` and ``dp/dL`` at consistent (p, rho).

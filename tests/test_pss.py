@@ -46,7 +46,7 @@ def test_vectorised_calls_match_single_calls(rng):
     p = pss.direct_kinematics(rho)
     assert p.shape == (50, 3)
     for k in (0, 17, 49):
-        np.testing.assert_array_equal(p[k], pss.direct_kinematics(rho[k]))
+        np.testing.assert_allclose(p[k], pss.direct_kinematics(rho[k]), rtol=0, atol=1e-16)
     J_rho, J_L = pss.jacobians(p, rho)
     assert J_rho.shape == J_L.shape == (50, 3, 3)
 
