@@ -70,6 +70,16 @@ def get_argument_parser() -> argparse.ArgumentParser:
     calibrate.add_argument("--model", choices=("full", "pss"), default="full", help="model fitted by the nonlinear method")
     calibrate.add_argument("--json", action="store_true", help="print one JSON object (lengths in mm)")
     calibrate.set_defaults(handler=_cmd_calibrate)
+    view = sub.add_parser("view", help="show the mechanism, the gauges and the sensitivity in meshcat")
+    _add_geometry(view)
+    shown = view.add_mutually_exclusive_group()
+    shown.add_argument("--posture", default="XMax", help="posture to show (default XMax)")
+    shown.add_argument("--animate", action="store_true", help="animate the experiment's posture sequence")
+    view.add_argument("--param", default=None, metavar="NAME", help="parameter whose sensitivity to show")
+    view.add_argument("--exaggerate", type=float, default=5.0, metavar="K", help="deformed mechanism: K mm or K deg added (default 5)")
+    view.add_argument("--html", metavar="FILE", help="write a self-contained static page instead of serving")
+    view.add_argument("--force", action="store_true", help="overwrite an existing --html file")
+    view.set_defaults(handler=_cmd_view)
     return parser
 
 
@@ -365,6 +375,49 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
     print(f"{'reading':8} {'before [mm]':>12} {'after [mm]':>12}")
     for label, b, a in zip(labels, _mm(result.residuals_before), _mm(result.residuals_after)):
         print(f"{label:8} {b:12.4f} {a:12.4f}")
+    return 0
+
+
+def _cmd_view(args: argparse.Namespace) -> int:
+    import os
+    import time
+    from pathlib import Path
+
+    geometry = _geometry(args)
+    target = Path(args.html) if args.html else None
+    if target is not None:
+        # Refuse before any server starts: nothing to clean up, nothing clobbered.
+        if target.exists() and not args.force:
+            raise OrthoglideError(f"refusing to overwrite {target} (use --force)")
+        folder = target.parent if str(target.parent) else Path(".")
+        if not folder.is_dir() or not os.access(folder, os.W_OK):
+            raise OrthoglideError(f"cannot write {target}: folder {folder} is missing or not writable")
+    from .viewer import MeshcatServer, build_scene, check_scene_arguments, static_page
+
+    check_scene_arguments(geometry, args.posture, args.animate, args.param, args.exaggerate)
+    with MeshcatServer() as server:
+        info = build_scene(
+            server.vis, geometry, posture=args.posture, animate=args.animate, parameter=args.param, exaggerate=args.exaggerate
+        )
+        if info.arrow_caption:
+            print(info.arrow_caption)
+        if target is not None:
+            html = static_page(server.vis, info.arrow_caption)
+            tmp = target.with_name(f".{target.name}.tmp{os.getpid()}")
+            try:
+                tmp.write_text(html, encoding="utf-8")
+                os.replace(tmp, target)
+            except OSError as exc:
+                tmp.unlink(missing_ok=True)
+                raise OrthoglideError(f"cannot write {target}: {exc.strerror}") from None
+            print(f"wrote {target} ({len(html) / 1e6:.1f} MB, opens without a server)")
+            return 0
+        print(f"meshcat scene at {server.url} (posture: {info.posture}); Ctrl-C to stop", flush=True)
+        try:
+            while True:
+                time.sleep(3600)
+        except KeyboardInterrupt:
+            print("stopping the meshcat server")
     return 0
 
 

@@ -24,3 +24,16 @@ def rng() -> np.random.Generator:
 @pytest.fixture(scope="session")
 def prototype_solver() -> ClosureSolver:
     return ClosureSolver(OrthoglideModel.from_geometry(PROTOTYPE))
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _no_meshcat_server_survives():
+    """Fail the session if a meshcat server started by the tests is still running."""
+    yield
+    import gc
+
+    gc.collect()
+    from .test_viewer import meshcat_children
+
+    leftover = meshcat_children()
+    assert leftover == [], f"meshcat server process(es) left running: {leftover}"

@@ -1,0 +1,316 @@
+"""3D views in meshcat: the mechanism in its postures, the gauges, the sensitivity.
+
+The only module that imports meshcat. :func:`build_scene` draws on any
+``meshcat.Visualizer`` (a notebook's, or the one :class:`MeshcatServer` starts):
+
+* ``orthoglide/mechanism``: the URDF's visual geometry through Pinocchio's
+  ``MeshcatVisualizer``, at one posture or animated through the experiment
+  (Zero -> XMax -> XMin -> Zero -> YMax -> ... -> Zero);
+* ``orthoglide/extras``: the actuator axes, the TCP, the six gauges (a stem along the
+  measuring direction, touching the leg's midline at Zero) and, for a chosen parameter,
+  one arrow per reading at its gauge, of length ``scale * d(reading)/d(parameter)``;
+* ``orthoglide/deformed`` and ``orthoglide/ghost``: for a chosen parameter, the mechanism
+  with that parameter exaggerated (``K`` mm or ``K`` deg added) over a translucent ghost
+  of the given geometry.
+"""
+
+from __future__ import annotations
+
+import math
+import subprocess
+from dataclasses import dataclass, field
+from typing import NamedTuple
+
+import meshcat
+import meshcat.geometry as mg
+import numpy as np
+import pinocchio as pin
+from meshcat.animation import Animation
+from pinocchio.visualize import MeshcatVisualizer
+
+from .closure import ClosureSolver
+from .errors import OrthoglideError
+from .gauges import READINGS, reading_axes
+from .geometry import PARAMETERS, PROTOTYPE, Geometry, from_boundary, parameter_unit
+from .model import OrthoglideModel
+from .postures import POSTURES, commanded_actuators, frame_position
+from .sensitivity import ReadingSensitivity
+from .urdf import BAR_RADIUS
+
+#: Posture order of the experiment (section 4.1: Zero -> Max -> Min -> Zero, per leg).
+EXPERIMENT_ORDER = ("Zero", "XMax", "XMin", "Zero", "YMax", "YMin", "Zero", "ZMax", "ZMin", "Zero")
+ROOT = "orthoglide"
+GAUGE_STEM = 0.06  # [m] visual length of a gauge body
+ARROW_MAX = 0.08  # [m] the longest sensitivity arrow
+LEG_COLORS = {"x": 0xD93333, "y": 0x33B34D, "z": 0x3359D9}
+
+
+class SceneInfo(NamedTuple):
+    """What :func:`build_scene` drew (paths relative to the visualizer root).
+
+    Attributes:
+        nodes: Path -> 4x4 world transform of every extra node placed (m).
+        tcp: TCP position of the displayed posture [m].
+        posture: The displayed posture (or ``"animation"``).
+        arrow_scale: Arrow length per unit of reading sensitivity [m per (mm/unit)],
+            None without a parameter.
+        arrow_caption: Human-readable statement of the scale, or None.
+    """
+
+    nodes: dict
+    tcp: np.ndarray
+    posture: str
+    arrow_scale: float | None
+    arrow_caption: str | None
+
+
+def _translation(p) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, 3] = p
+    return T
+
+
+def _along(direction: np.ndarray, start: np.ndarray, length: float) -> np.ndarray:
+    """Transform of a meshcat cylinder (axis +y, centred) spanning start -> start + length*direction."""
+    d = np.asarray(direction, dtype=float)
+    d = d / np.linalg.norm(d)
+    y = np.array([0.0, 1.0, 0.0])
+    axis = np.cross(y, d)
+    s, c = np.linalg.norm(axis), float(y @ d)
+    R = np.eye(3) if s < 1e-12 else pin.exp3(axis / s * math.atan2(s, c))
+    if s < 1e-12 and c < 0:
+        R = np.diag([1.0, -1.0, -1.0])
+    T = np.eye(4)
+    T[:3, :3] = R
+    T[:3, 3] = np.asarray(start) + 0.5 * length * d
+    return T
+
+
+@dataclass
+class _Scene:
+    vis: meshcat.Visualizer
+    nodes: dict = field(default_factory=dict)
+
+    def put(self, path: str, obj, material, T: np.ndarray) -> None:
+        node = self.vis[f"{ROOT}/{path}"]
+        node.set_object(obj, material)
+        node.set_transform(T)
+        self.nodes[f"{ROOT}/{path}"] = T
+
+    def arrow(self, path: str, start: np.ndarray, vector: np.ndarray, color: int) -> None:
+        length = float(np.linalg.norm(vector))
+        if length < 1e-6:
+            return
+        material = mg.MeshLambertMaterial(color=color)
+        head = min(0.3 * length, 0.012)
+        self.put(f"{path}/shaft", mg.Cylinder(length - head, 0.0015), material, _along(vector, start, length - head))
+        tip = np.asarray(start) + vector * (length - head) / length
+        self.put(f"{path}/head", mg.Cylinder(head, radiusTop=0.0, radiusBottom=0.004), material, _along(vector, tip, head))
+
+
+def _mechanism(vis: meshcat.Visualizer, omodel: OrthoglideModel, name: str, color=None) -> MeshcatVisualizer:
+    viz = MeshcatVisualizer(omodel.model, None, omodel.visual_model)
+    viz.initViewer(viewer=vis, open=False)
+    viz.loadViewerModel(rootNodeName=f"{ROOT}/{name}", visual_color=color)
+    return viz
+
+
+def _animate(vis, viz: MeshcatVisualizer, solver: ClosureSolver, geometry: Geometry, frames_per_move: int) -> Animation:
+    """Bake the experiment's posture sequence into a meshcat animation."""
+    anim = Animation(default_framerate=frames_per_move)
+    frame, q = 0, None
+    order = EXPERIMENT_ORDER
+    targets = [commanded_actuators(geometry, name) for name in order]
+    root_viewer = viz.viewer
+    try:
+        for k in range(len(order) - 1):
+            for s in np.linspace(0.0, 1.0, frames_per_move, endpoint=(k == len(order) - 2)):
+                rho = (1.0 - s) * targets[k] + s * targets[k + 1]
+                q = solver.solve(rho, q0=q).q
+                with anim.at_frame(vis, frame) as frame_vis:
+                    viz.viewer = frame_vis
+                    viz.display(q)
+                frame += 1
+    finally:
+        viz.viewer = root_viewer
+    return anim
+
+
+def check_scene_arguments(
+    geometry: Geometry, posture: str | None, animate: bool, parameter: str | None, exaggerate: float
+) -> None:
+    """Raise :class:`OrthoglideError` for arguments :func:`build_scene` would refuse."""
+    if not animate and posture not in POSTURES:
+        raise OrthoglideError(f"unknown posture {posture!r}; known: {', '.join(POSTURES)}")
+    if parameter is not None and parameter not in PARAMETERS:
+        raise OrthoglideError(f"unknown parameter {parameter!r}; known: {', '.join(PARAMETERS)}")
+    if not (math.isfinite(exaggerate) and exaggerate > 0):
+        raise OrthoglideError(f"the exaggeration K must be positive, got {exaggerate!r}")
+    if parameter is not None:  # the deformed geometry must be valid
+        geometry.with_parameter(parameter, geometry.parameter(parameter) + from_boundary(parameter, exaggerate))
+
+
+def build_scene(
+    vis: meshcat.Visualizer,
+    geometry: Geometry = PROTOTYPE,
+    posture: str | None = "XMax",
+    animate: bool = False,
+    parameter: str | None = None,
+    exaggerate: float = 5.0,
+    frames_per_move: int = 12,
+) -> SceneInfo:
+    """Draw the Orthoglide scene on ``vis`` (see the module docstring).
+
+    Args:
+        vis: A meshcat visualizer.
+        geometry: The machine.
+        posture: Posture to display (ignored when ``animate``).
+        animate: Bake the experiment's posture sequence as an animation.
+        parameter: A parameter name (``orthoglide_pin.geometry.PARAMETERS``) to show
+            the sensitivity of the readings to, and the deformed mechanism.
+        exaggerate: ``K``: the deformed mechanism adds ``K`` mm or ``K`` deg to the parameter.
+        frames_per_move: Animation frames between two postures.
+
+    Raises:
+        OrthoglideError: unknown posture or parameter, ``K <= 0``, a deformation the
+            geometry refuses.
+    """
+    check_scene_arguments(geometry, posture, animate, parameter, exaggerate)
+    scene = _Scene(vis)
+    # Look at the workspace from the octant the three actuators come from.
+    # (meshcat 0.3.2: the camera orbits the origin of /Cameras/default; its position is
+    # given in three.js's y-up frame, i.e. (x, z, -y) of ours.)
+    target, eye = np.array([0.03, 0.03, 0.0]), np.array([0.62, 0.48, 0.42])
+    vis["/Cameras/default"].set_transform(_translation(target))
+    offset = eye - target
+    vis["/Cameras/default/rotated/<object>"].set_property("position", [offset[0], offset[2], -offset[1]])
+    vis["/Grid"].set_property("visible", False)
+    omodel = OrthoglideModel.from_geometry(geometry)
+    solver = ClosureSolver(omodel)
+    data = omodel.model.createData()
+    shown = "Zero" if animate else posture
+    q = solver.solve(commanded_actuators(geometry, shown)).q
+
+    deformed_geometry = None
+    if parameter is not None:
+        value = geometry.parameter(parameter) + from_boundary(parameter, exaggerate)
+        deformed_geometry = geometry.with_parameter(parameter, value)  # may raise GeometryError
+
+    if deformed_geometry is None:
+        viz = _mechanism(vis, omodel, "mechanism")
+    else:
+        viz = _mechanism(vis, omodel, "ghost", color=[0.7, 0.7, 0.75, 0.25])
+    viz.display(q)
+
+    # Actuator axes (the actual ones: tilts and offsets included), and the TCP.
+    for i, leg in enumerate("xyz"):
+        start = frame_position(omodel, data, np.zeros(omodel.model.nq), f"{leg}_B")
+        direction = data.oMi[omodel.model.getJointId(f"{leg}_actuator")].rotation[:, 0]
+        scene.put(
+            f"extras/axes/{leg}",
+            mg.Cylinder(geometry.L + 0.25, 0.001),
+            mg.MeshLambertMaterial(color=LEG_COLORS[leg], opacity=0.6, transparent=True),
+            _along(-direction, start + 0.15 * direction, geometry.L + 0.25),
+        )
+    tcp = frame_position(omodel, data, q, "tcp")
+    scene.put("extras/tcp", mg.Sphere(0.006), mg.MeshLambertMaterial(color=0xFFD700), _translation(tcp))
+
+    # Gauges: at the leg midline's midpoint at Zero, measuring along the two other axes.
+    q_zero = solver.solve(commanded_actuators(geometry, "Zero")).q
+    gauges = {}
+    for name in READINGS:
+        leg_axis, direction = reading_axes(name)
+        key = name[:2]
+        if key in gauges:
+            continue
+        leg = "xyz"[leg_axis]
+        mid = 0.5 * (frame_position(omodel, data, q_zero, f"{leg}_B") + frame_position(omodel, data, q_zero, f"{leg}_C"))
+        e = np.eye(3)[direction]
+        # Drawn where a real gauge touches: on the bar surface, the width-side gauge on
+        # the outer bar (the model itself measures the midline, see gauges.py).
+        width_axis = (leg_axis + 2) % 3
+        touch = mid + ((geometry.d / 2 if direction == width_axis else 0.0) + BAR_RADIUS) * e
+        gauges[key] = (touch, e)
+        material = mg.MeshLambertMaterial(color=0x444444)
+        scene.put(f"extras/gauges/{key}/stem", mg.Cylinder(GAUGE_STEM, 0.004), material, _along(e, touch, GAUGE_STEM))
+        scene.put(f"extras/gauges/{key}/tip", mg.Sphere(0.003), mg.MeshLambertMaterial(color=0xFF8800), _translation(touch))
+
+    arrow_scale = caption = None
+    if parameter is not None:
+        J = ReadingSensitivity(geometry).jacobian((parameter,))[:, 0] * (1e3 * from_boundary(parameter, 1.0))  # mm per unit
+        unit = parameter_unit(parameter)
+        largest = float(np.max(np.abs(J)))
+        arrow_scale = ARROW_MAX / largest if largest > 0 else 0.0
+        caption = (
+            f"arrows: reading change per {unit} of {parameter}; {arrow_scale * 1e3:.3g} mm of arrow per "
+            f"1 mm/{unit} (longest {largest:.3g} mm/{unit}); red = Max posture, blue = Min posture; "
+            f"deformed mechanism: {parameter} + {exaggerate:g} {unit}, over the translucent nominal"
+        )
+        for k, name in enumerate(READINGS):
+            touch, e = gauges[name[:2]]
+            # the Max and Min arrows of one gauge side by side along the leg
+            offset = 0.012 * (1 if name.endswith("+") else -1) * np.eye(3)[reading_axes(name)[0]]
+            scene.arrow(f"extras/sensitivity/{name}", touch + offset, arrow_scale * J[k] * e, 0xCC2222 if name.endswith("+") else 0x2244CC)
+        deformed = OrthoglideModel.from_geometry(deformed_geometry)
+        viz_def = _mechanism(vis, deformed, "mechanism")
+        viz_def.display(ClosureSolver(deformed).solve(commanded_actuators(deformed_geometry, shown)).q)
+        viz = viz_def
+        solver = ClosureSolver(deformed)
+        geometry = deformed_geometry
+
+    if animate:
+        vis.set_animation(_animate(vis, viz, solver, geometry, frames_per_move), play=True, repetitions=0)
+    return SceneInfo(scene.nodes, tcp, "animation" if animate else shown, arrow_scale, caption)
+
+
+class MeshcatServer:
+    """A local meshcat server that is shut down for sure (use as a context manager).
+
+    meshcat 0.3.2's ``Visualizer.close`` raises ``AttributeError``; this closes the
+    zmq socket and terminates the server process itself.
+    """
+
+    def __init__(self) -> None:
+        self.vis = meshcat.Visualizer()
+
+    @property
+    def url(self) -> str:
+        return self.vis.url()
+
+    def close(self) -> None:
+        window = self.vis.window
+        try:
+            window.zmq_socket.close(linger=0)
+        except Exception:  # noqa: BLE001 - the socket may already be gone
+            pass
+        proc: subprocess.Popen | None = getattr(window, "server_proc", None)
+        if proc is not None and proc.poll() is None:
+            proc.terminate()
+            try:
+                proc.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait(timeout=10)
+
+    def __enter__(self) -> "MeshcatServer":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def static_page(vis: meshcat.Visualizer, caption: str | None = None) -> str:
+    """Self-contained HTML of the scene (needs the live server to fetch it)."""
+    html = vis.static_html()
+    if caption:
+        note = (
+            '<div style="position:fixed;left:8px;bottom:8px;z-index:10;background:rgba(255,255,255,0.85);'
+            'font:13px sans-serif;padding:4px 8px;border-radius:4px;max-width:70vw">'
+            + caption.replace("&", "&amp;").replace("<", "&lt;")
+            + "</div>"
+        )
+        html = html.replace("</body>", note + "</body>", 1)
+    return html
+
+
+__all__ = ["EXPERIMENT_ORDER", "MeshcatServer", "SceneInfo", "build_scene", "check_scene_arguments", "static_page"]
