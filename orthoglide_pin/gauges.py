@@ -1,18 +1,30 @@
-"""The dial-gauge experiment of section 3: twelve readings from leg observations.
+"""The dial-gauge experiment of section 3: readings from leg observations.
 
-For each leg two gauges stand at the middle of the leg at the Zero posture and measure
-along the two world directions orthogonal to that leg. A gauge keeps its coordinate
-along the leg's axis: the reading is where the leg's midline (the line B_i C_i,
-halfway between the parallelogram's bars) crosses the gauge's plane
-``x_i = g_i`` (``g`` the midline's midpoint at Zero), taken along the measuring
-direction. Readings are differences with the Zero posture.
+A *raw reading* (:class:`Crossing`) is what one gauge shows at one posture. The gauge
+stands at a fixed point of the base: on the leg's midline (the line B_i C_i, halfway
+between the parallelogram's bars) at the Zero posture, a fraction ``f`` of the way from
+B_i to C_i (the paper: ``f = 1/2``, the leg's middle), and keeps its coordinate along
+the leg's axis. Its value is the coordinate, along the measuring direction, of the point
+where the midline crosses that gauge plane.
 
-Names are ``<direction><leg><sign>``: ``xy+`` is the x-direction reading on the Y leg
-at YMax. :data:`READINGS` is the order of eq. (11).
+An *observation* is a signed sum of raw readings; an :class:`ExperimentDesign` is a list
+of them. The paper's design (:func:`paper_design`) has twelve, each the difference
+between a Max/Min posture and the Zero posture of the same gauge, named
+``<direction><leg><sign>``: ``xy+`` is the x-direction reading on the Y leg at YMax.
+:data:`READINGS` is the order of eq. (11).
+
+Every raw reading carries independent gauge noise; observations sharing a raw reading
+(the Zero reading of one gauge) are correlated: :meth:`ExperimentDesign.noise_covariance`
+gives eq. (14) for the paper's design.
+
+Postures are commanded as the control software does: the nominal inverse kinematics of a
+TCP moved by ``stroke`` along the leg's axis (Zero: ``stroke = 0``).
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from functools import cached_property
 from typing import NamedTuple
 
 import numpy as np
@@ -20,22 +32,118 @@ import numpy as np
 from .closure import ClosureSolver
 from .geometry import Geometry
 from .model import OrthoglideModel
-from .postures import POSTURES, commanded_actuators, frame_position, solve_postures
+from .postures import frame_position, tcp_position
 from .pss import PSSModel
 
-#: The twelve readings in the order of eq. (11).
+#: The twelve readings of the paper in the order of eq. (11).
 READINGS = ("xy+", "yx+", "xy-", "yx-", "yz+", "zy+", "yz-", "zy-", "xz+", "zx+", "xz-", "zx-")
 _AXIS = {"x": 0, "y": 1, "z": 2}
 
 
+class Crossing(NamedTuple):
+    """One raw gauge reading.
+
+    Attributes:
+        leg: World axis of the observed leg (0, 1, 2 for X, Y, Z).
+        direction: World axis the gauge measures along (not ``leg``).
+        stroke: Nominal TCP displacement along the leg's axis at the posture [m].
+        fraction: Where the gauge stands along the leg at Zero (0 at B_i, 1 at C_i).
+    """
+
+    leg: int
+    direction: int
+    stroke: float
+    fraction: float = 0.5
+
+
+class Observation(NamedTuple):
+    """A named signed sum of raw readings: ``sum(coefficient * crossing)``."""
+
+    name: str
+    terms: tuple[tuple[Crossing, float], ...]
+
+
+@dataclass(frozen=True)
+class ExperimentDesign:
+    """A list of observations (the rows of the calibration equations)."""
+
+    observations: tuple[Observation, ...]
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        return tuple(o.name for o in self.observations)
+
+    @cached_property
+    def crossings(self) -> tuple[Crossing, ...]:
+        """The distinct raw readings, in order of first use."""
+        seen: dict[Crossing, None] = {}
+        for o in self.observations:
+            for c, _ in o.terms:
+                seen.setdefault(c, None)
+        return tuple(seen)
+
+    @cached_property
+    def combination(self) -> np.ndarray:
+        """Matrix C (observations x raw readings): observations = C @ raw readings."""
+        index = {c: k for k, c in enumerate(self.crossings)}
+        C = np.zeros((len(self.observations), len(self.crossings)))
+        for i, o in enumerate(self.observations):
+            for c, coefficient in o.terms:
+                C[i, index[c]] += coefficient
+        return C
+
+    @cached_property
+    def postures(self) -> tuple[tuple[int, float], ...]:
+        """Postures to visit, as (leg axis, stroke); the Zero posture is (0, 0.0)."""
+        keys: dict[tuple[int, float], None] = {(0, 0.0): None}
+        for c in self.crossings:
+            keys.setdefault(posture_key(c.leg, c.stroke), None)
+        return tuple(keys)
+
+    def noise_covariance(self, sigma: float = 1.0) -> np.ndarray:
+        """Covariance of the observations when each raw reading has independent noise."""
+        C = self.combination
+        return sigma * sigma * (C @ C.T)
+
+    def __add__(self, other: "ExperimentDesign") -> "ExperimentDesign":
+        return ExperimentDesign(self.observations + other.observations)
+
+
+def posture_key(leg: int, stroke: float) -> tuple[int, float]:
+    """A posture as (leg axis, stroke), with one shared key (0, 0.0) for Zero."""
+    return (0, 0.0) if stroke == 0.0 else (leg, float(stroke))
+
+
+def posture_tcp(key: tuple[int, float]) -> np.ndarray:
+    """Nominal TCP [m] of a posture key."""
+    p = np.zeros(3)
+    p[key[0]] = key[1]
+    return p
+
+
+def relative_reading(name: str, leg: int, direction: int, stroke: float, fraction: float = 0.5) -> Observation:
+    """A gauge's reading at ``stroke`` minus its reading at Zero (the paper's kind)."""
+    return Observation(name, ((Crossing(leg, direction, stroke, fraction), 1.0), (Crossing(leg, direction, 0.0, fraction), -1.0)))
+
+
+def paper_design(geometry: Geometry, fraction: float = 0.5) -> ExperimentDesign:
+    """The twelve readings of eq. (11): Max and Min postures against Zero."""
+    out = []
+    for name in READINGS:
+        leg, direction = reading_axes(name)
+        stroke = geometry.rho_max if name.endswith("+") else geometry.rho_min
+        out.append(relative_reading(name, leg, direction, stroke, fraction))
+    return ExperimentDesign(tuple(out))
+
+
 def reading_posture(name: str) -> str:
-    """The posture at which a reading is taken (``"xy+"`` -> ``"YMax"``)."""
+    """The posture at which a reading of the paper is taken (``"xy+"`` -> ``"YMax"``)."""
     _check_name(name)
     return f"{name[1].upper()}{'Max' if name[2] == '+' else 'Min'}"
 
 
 def reading_axes(name: str) -> tuple[int, int]:
-    """(leg axis, measuring direction) of a reading, as world axis indices."""
+    """(leg axis, measuring direction) of a reading of the paper, as world axis indices."""
     _check_name(name)
     return _AXIS[name[1]], _AXIS[name[0]]
 
@@ -51,112 +159,128 @@ def midline_crossing(B: np.ndarray, C: np.ndarray, leg_axis: int, plane: float) 
     return B + mu * (C - B)
 
 
-def readings_from_midlines(midlines: dict[str, tuple[np.ndarray, np.ndarray]]) -> np.ndarray:
-    """Twelve readings [m] from the legs' midline ends.
-
-    Args:
-        midlines: ``{"<posture>:<leg>": (B, C)}`` for the Zero posture and each leg's
-            Max and Min posture, e.g. ``"XMax:x"``.
-    """
-    out = np.empty(len(READINGS))
-    for k, name in enumerate(READINGS):
-        leg_axis, direction = reading_axes(name)
-        leg = "xyz"[leg_axis]
-        B0, C0 = midlines[f"Zero:{leg}"]
-        gauge = 0.5 * (B0 + C0)
-        B, C = midlines[f"{reading_posture(name)}:{leg}"]
-        out[k] = midline_crossing(B, C, leg_axis, gauge[leg_axis])[direction] - gauge[direction]
-    return out
+#: Midline ends per posture and leg: ``{posture key: {leg axis: (B, C)}}``, or with
+#: derivatives ``(B, dB, C, dC)`` (``dB``, ``dC`` of shape (3, k)).
+Midlines = dict
 
 
-def readings_jacobian_from_midlines(
-    midlines: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]],
-) -> np.ndarray:
-    """Chain rule of :func:`readings_from_midlines` (12 x k).
+def _crossing_values(design: ExperimentDesign, midlines: Midlines) -> np.ndarray:
+    values = []
+    for c in design.crossings:
+        B0, C0 = midlines[(0, 0.0)][c.leg]
+        gauge = B0 + c.fraction * (C0 - B0)
+        B, C = midlines[posture_key(c.leg, c.stroke)][c.leg]
+        values.append(midline_crossing(B, C, c.leg, gauge[c.leg])[c.direction])
+    return np.array(values)
 
-    Args:
-        midlines: ``{"<posture>:<leg>": (B, dB, C, dC)}``, ``dB`` and ``dC`` of shape
-            (3, k): the derivatives of the midline ends w.r.t. k parameters.
-    """
+
+def _crossing_jacobian(design: ExperimentDesign, midlines: Midlines) -> np.ndarray:
     rows = []
-    for name in READINGS:
-        leg_axis, direction = reading_axes(name)
-        leg = "xyz"[leg_axis]
-        B0, dB0, C0, dC0 = midlines[f"Zero:{leg}"]
-        B, dB, C, dC = midlines[f"{reading_posture(name)}:{leg}"]
-        g, dg = 0.5 * (B0 + C0), 0.5 * (dB0 + dC0)
-        span = C[leg_axis] - B[leg_axis]
-        mu = (g[leg_axis] - B[leg_axis]) / span
-        dmu = (dg[leg_axis] - dB[leg_axis] - mu * (dC[leg_axis] - dB[leg_axis])) / span
-        rows.append(dB[direction] + dmu * (C[direction] - B[direction]) + mu * (dC[direction] - dB[direction]) - dg[direction])
+    for c in design.crossings:
+        B0, dB0, C0, dC0 = midlines[(0, 0.0)][c.leg]
+        B, dB, C, dC = midlines[posture_key(c.leg, c.stroke)][c.leg]
+        l, d = c.leg, c.direction
+        g = B0 + c.fraction * (C0 - B0)
+        dg = dB0 + c.fraction * (dC0 - dB0)
+        span = C[l] - B[l]
+        mu = (g[l] - B[l]) / span
+        dmu = (dg[l] - dB[l] - mu * (dC[l] - dB[l])) / span
+        rows.append(dB[d] + dmu * (C[d] - B[d]) + mu * (dC[d] - dB[d]))
     return np.array(rows)
 
 
+def observations_from_midlines(design: ExperimentDesign, midlines: Midlines) -> np.ndarray:
+    """Observation values [m] from the legs' midline ends at the design's postures."""
+    return design.combination @ _crossing_values(design, midlines)
+
+
+def observations_jacobian_from_midlines(design: ExperimentDesign, midlines: Midlines) -> np.ndarray:
+    """Chain rule of :func:`observations_from_midlines`: ``midlines`` hold (B, dB, C, dC),
+    ``dB`` and ``dC`` of shape (3, k); returns (observations x k)."""
+    return design.combination @ _crossing_jacobian(design, midlines)
+
+
 class GaugeExperiment(NamedTuple):
-    """Simulated readings and the postures they came from.
+    """Simulated observations and the closures they came from.
 
     Attributes:
-        readings: The twelve readings in :data:`READINGS` order [m].
-        closure_residual_m: Largest closure residual over the seven postures [m].
+        readings: Observation values in design order [m] (the twelve readings by default).
+        closure_residual_m: Largest closure residual over the postures [m].
         exact: True when every posture closed exactly.
+        tcp: TCP of each posture, {posture key: position [m]}.
     """
 
     readings: np.ndarray
     closure_residual_m: float
     exact: bool
+    tcp: dict
 
 
-def full_model_readings(geometry: Geometry, solver: ClosureSolver | None = None) -> GaugeExperiment:
-    """The twelve readings from the full multibody model of ``geometry``."""
-    solver = solver or ClosureSolver(OrthoglideModel.from_geometry(geometry))
+def full_model_midlines(geometry: Geometry, design: ExperimentDesign, solver: ClosureSolver) -> tuple[Midlines, float, bool, dict]:
+    """Solve the full model at the design's postures; midline ends of every leg."""
+    nominal = PSSModel.from_geometry(geometry.nominal())
     omodel = solver.omodel
     data = omodel.model.createData()
-    midlines = {}
-    worst, exact = 0.0, True
-    for sol in solve_postures(geometry, solver=solver):
-        worst = max(worst, sol.closure.residual_m)
-        exact = exact and sol.closure.exact
-        for leg in "xyz":
-            midlines[f"{sol.name}:{leg}"] = (
-                frame_position(omodel, data, sol.closure.q, f"{leg}_B"),
-                frame_position(omodel, data, sol.closure.q, f"{leg}_C"),
-            )
-    return GaugeExperiment(readings_from_midlines(midlines), worst, exact)
+    midlines, tcp, worst, exact = {}, {}, 0.0, True
+    for key in design.postures:
+        result = solver.solve(nominal.inverse_kinematics(posture_tcp(key)))
+        worst, exact = max(worst, result.residual_m), exact and result.exact
+        midlines[key] = {
+            i: (frame_position(omodel, data, result.q, f"{leg}_B"), frame_position(omodel, data, result.q, f"{leg}_C"))
+            for i, leg in enumerate("xyz")
+        }
+        tcp[key] = tcp_position(omodel, data, result.q)
+    return midlines, worst, exact, tcp
 
 
-def pss_midlines(geometry: Geometry) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+def full_model_readings(
+    geometry: Geometry, solver: ClosureSolver | None = None, design: ExperimentDesign | None = None
+) -> GaugeExperiment:
+    """Observations (default: the twelve readings) from the full multibody model."""
+    solver = solver or ClosureSolver(OrthoglideModel.from_geometry(geometry))
+    design = design or paper_design(geometry)
+    midlines, worst, exact, tcp = full_model_midlines(geometry, design, solver)
+    return GaugeExperiment(observations_from_midlines(design, midlines), worst, exact, tcp)
+
+
+def pss_midlines(geometry: Geometry, design: ExperimentDesign | None = None, with_jacobian: bool = False) -> Midlines:
     """Midline ends of the PSS model: carriage point ``(rho_i + drho_i) e_i`` and TCP.
 
     The physical midline is this link shifted by ``r e_i`` along the leg's own axis,
-    which moves neither the gauge readings nor the crossing points' other coordinates.
+    which moves neither the gauge planes' crossings nor the readings. With
+    ``with_jacobian``, the ends carry their derivatives w.r.t. the six parameters
+    (eq. 5 for the TCP, ``d(a_i e_i)/d(drho_i) = e_i`` for the carriage point).
     """
+    design = design or paper_design(geometry)
     pss = PSSModel.from_geometry(geometry)
-    out = {}
-    for posture in POSTURES:
-        rho = commanded_actuators(geometry, posture)
+    nominal = PSSModel.from_geometry(geometry.nominal())
+    out: Midlines = {}
+    for key in design.postures:
+        rho = nominal.inverse_kinematics(posture_tcp(key))
         p = pss.direct_kinematics(rho)
-        for i, leg in enumerate("xyz"):
-            out[f"{posture}:{leg}"] = ((rho[i] + geometry.drho[i]) * np.eye(3)[i], p)
+        if with_jacobian:
+            J_rho, J_L = pss.jacobians(p, rho)
+            dC = np.hstack([J_rho, J_L])
+        ends = {}
+        for i in range(3):
+            B = (rho[i] + geometry.drho[i]) * np.eye(3)[i]
+            if with_jacobian:
+                dB = np.zeros((3, 6))
+                dB[i, i] = 1.0
+                ends[i] = (B, dB, p, dC)
+            else:
+                ends[i] = (B, p)
+        out[key] = ends
     return out
 
 
-def pss_readings(geometry: Geometry) -> np.ndarray:
-    """The twelve readings [m] from the PSS model (six parameters only)."""
-    return readings_from_midlines(pss_midlines(geometry))
+def pss_readings(geometry: Geometry, design: ExperimentDesign | None = None) -> np.ndarray:
+    """Observations [m] (default: the twelve readings) from the PSS model."""
+    design = design or paper_design(geometry)
+    return observations_from_midlines(design, pss_midlines(geometry, design))
 
 
-def pss_readings_jacobian(geometry: Geometry) -> np.ndarray:
-    """d(readings)/d(drho_x..z, dL_x..z) of the PSS model at ``geometry`` (12 x 6), by
-    eq. (5) for the TCP and ``d(a_i e_i) / d(drho_i) = e_i`` for the carriage point."""
-    pss = PSSModel.from_geometry(geometry)
-    mid = {}
-    for posture in POSTURES:
-        rho = commanded_actuators(geometry, posture)
-        p = pss.direct_kinematics(rho)
-        J_rho, J_L = pss.jacobians(p, rho)
-        dC = np.hstack([J_rho, J_L])
-        for i, leg in enumerate("xyz"):
-            dB = np.zeros((3, 6))
-            dB[i, i] = 1.0
-            mid[f"{posture}:{leg}"] = ((rho[i] + geometry.drho[i]) * np.eye(3)[i], dB, p, dC)
-    return readings_jacobian_from_midlines(mid)
+def pss_readings_jacobian(geometry: Geometry, design: ExperimentDesign | None = None) -> np.ndarray:
+    """d(observations)/d(drho_x..z, dL_x..z) of the PSS model at ``geometry``."""
+    design = design or paper_design(geometry)
+    return observations_jacobian_from_midlines(design, pss_midlines(geometry, design, with_jacobian=True))

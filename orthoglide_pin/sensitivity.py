@@ -35,10 +35,11 @@ import yaml
 
 from .closure import ClosureSolver
 from .errors import GeometryError
-from .gauges import READINGS, reading_axes, readings_jacobian_from_midlines
+from .gauges import READINGS, ExperimentDesign, observations_jacobian_from_midlines, paper_design, posture_tcp, reading_axes
 from .geometry import PARAMETERS, SIX_PARAMETERS, Geometry
 from .model import OrthoglideModel
-from .postures import posture_angle, solve_postures
+from .postures import posture_angle
+from .pss import PSSModel
 from .urdf import generate_sidecar, generate_urdf, virtual_joint_coefficients
 
 
@@ -138,8 +139,8 @@ class ReadingSensitivity:
         out[self._map] = np.asarray(q)[self._regular_q]
         return out
 
-    def midline_jacobians(self, q: np.ndarray, C: np.ndarray) -> dict[str, tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
-        """Per leg: B, C positions and their derivatives (3 x k) at a closed ``q``."""
+    def midline_jacobians(self, q: np.ndarray, C: np.ndarray) -> dict[int, tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
+        """Per leg axis: B, dB, C, dC (positions and their 3 x k derivatives) at a closed ``q``."""
         model = self.sens.model
         qs = self.to_sensitivity_q(q)
         _, Jc = self.sens_evaluator.evaluate(qs)  # also runs computeJointJacobians
@@ -148,25 +149,30 @@ class ReadingSensitivity:
         Jp = Jc[:, self.passive]
         dqp = -np.linalg.lstsq(Jp, Jc @ C, rcond=1e-10)[0]
         out = {}
-        for leg in "xyz":
+        for i, leg in enumerate("xyz"):
             ends = []
             for frame in (f"{leg}_B", f"{leg}_C"):
                 fid = self.sens.frame_id(frame)
                 Jf = pin.getFrameJacobian(model, data, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[:3]
                 ends.append(data.oMf[fid].translation.copy())
                 ends.append(Jf[:, self.passive] @ dqp + Jf @ C)
-            out[leg] = tuple(ends)  # B, dB, C, dC
+            out[i] = tuple(ends)
         return out
 
-    def jacobian(self, names: tuple[str, ...] | str = SIX_PARAMETERS) -> np.ndarray:
-        """d(readings)/d(parameters): 12 x len(names), SI (m/m, m/rad)."""
+    def jacobian(self, names: tuple[str, ...] | str = SIX_PARAMETERS, design: ExperimentDesign | None = None) -> np.ndarray:
+        """d(observations)/d(parameters): (observations x len(names)), SI (m/m, m/rad).
+
+        ``design`` defaults to the paper's twelve readings.
+        """
         names = resolve_parameters(names)
+        design = design or paper_design(self.geometry)
         C = self.coefficients(names)
+        nominal = PSSModel.from_geometry(self.geometry.nominal())
         mid = {}
-        for sol in solve_postures(self.geometry, solver=self.solver):
-            for leg, ends in self.midline_jacobians(sol.closure.q, C).items():
-                mid[f"{sol.name}:{leg}"] = ends
-        return readings_jacobian_from_midlines(mid)
+        for key in design.postures:
+            q = self.solver.solve(nominal.inverse_kinematics(posture_tcp(key))).q
+            mid[key] = self.midline_jacobians(q, C)
+        return observations_jacobian_from_midlines(design, mid)
 
 
 __all__ = ["analytic_jacobian", "resolve_parameters", "ReadingSensitivity"]
