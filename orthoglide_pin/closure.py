@@ -31,6 +31,8 @@ from .urdf import LEG_FRAMES
 
 #: Residual norm below which a closure counts as exact [m].
 EXACT_TOLERANCE = 1e-12
+#: A least-squares closure is final when the next Gauss-Newton step is shorter [m or rad].
+STEP_TOLERANCE = 1e-14
 
 
 class ClosureResult(NamedTuple):
@@ -89,7 +91,6 @@ class ClosureSolver:
         self.n_rows = start
         self._weld = [k == "6d" for k in omodel.constraint_kinds]
         self._guess = np.zeros(self.model.nq)
-        self._diagonal = np.diag_indices(omodel.passive.size)
         self._leg_base = [int(k) for k in omodel.actuated]
         self._residual = np.zeros(self.n_rows)
         self._jacobian = np.zeros((self.n_rows, self.model.nv))
@@ -235,13 +236,13 @@ class ClosureSolver:
             # definite (a singular posture), the minimum-norm SVD step is taken instead.
             H = Jp.T @ Jp
             gradient = Jp.T @ r
-            H[self._diagonal] *= 1.0 + 1e-12
+            H.flat[:: H.shape[0] + 1] *= 1.0 + 1e-12
             _, step, info = _dposv(H, gradient)
             if info != 0:  # not positive definite: fall back on the SVD
                 step = np.linalg.lstsq(Jp, r, rcond=1e-10)[0]
             step = -step
             # Stationary least-squares closure: the gradient vanishes (to rounding).
-            if math.sqrt(float(gradient @ gradient)) <= 1e-13 * (1.0 + residual) or math.sqrt(float(step @ step)) < 1e-14:
+            if math.sqrt(float(gradient @ gradient)) <= 1e-13 * (1.0 + residual) or math.sqrt(float(step @ step)) < STEP_TOLERANCE:
                 if strict:
                     raise ClosureError(
                         f"the loops do not close exactly: least-squares residual {residual * 1e3:.3g} mm "

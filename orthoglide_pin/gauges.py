@@ -136,6 +136,45 @@ def paper_design(geometry: Geometry, fraction: float = 0.5) -> ExperimentDesign:
     return ExperimentDesign(tuple(out))
 
 
+def stroke_design(geometry: Geometry, strokes, fraction: float = 0.5) -> ExperimentDesign:
+    """Both gauges of every leg read at each stroke [m] (non-zero), against Zero.
+
+    Names: ``<direction><leg>@<stroke in mm>``, e.g. ``yx@+30``.
+    """
+    out = []
+    for stroke in strokes:
+        if stroke == 0.0:
+            continue
+        if not geometry.rho_min <= stroke <= geometry.rho_max:
+            raise ValueError(f"stroke {stroke * 1e3:g} mm outside [{geometry.rho_min * 1e3:g}, {geometry.rho_max * 1e3:g}] mm")
+        for leg in range(3):
+            for direction in range(3):
+                if direction != leg:
+                    name = f"{'xyz'[direction]}{'xyz'[leg]}@{stroke * 1e3:+g}"
+                    out.append(relative_reading(name, leg, direction, float(stroke), fraction))
+    return ExperimentDesign(tuple(out))
+
+
+def two_gauge_design(
+    geometry: Geometry, fractions: tuple[float, float] = (0.25, 0.75), legs_directions=((0, 2), (1, 2))
+) -> ExperimentDesign:
+    """Fig. 4a, single posture / double sensor: two gauges on one leg, same posture.
+
+    The observation is the difference of the two gauges (absolute in the posture, not
+    referred to Zero): the leg's slope times their spacing. By default the X and Y legs
+    against the XY plane (z readings) at Zero, Max and Min, as the paper describes.
+    Names: ``<direction><leg>|<posture>``, e.g. ``zx|XMax``.
+    """
+    f1, f2 = fractions
+    out = []
+    for leg, direction in legs_directions:
+        for label, stroke in (("Zero", 0.0), ("Max", geometry.rho_max), ("Min", geometry.rho_min)):
+            posture = "Zero" if stroke == 0.0 else f"{'XYZ'[leg]}{label}"
+            name = f"{'xyz'[direction]}{'xyz'[leg]}|{posture}"
+            out.append(Observation(name, ((Crossing(leg, direction, stroke, f2), 1.0), (Crossing(leg, direction, stroke, f1), -1.0))))
+    return ExperimentDesign(tuple(out))
+
+
 def reading_posture(name: str) -> str:
     """The posture at which a reading of the paper is taken (``"xy+"`` -> ``"YMax"``)."""
     _check_name(name)

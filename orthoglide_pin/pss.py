@@ -66,10 +66,14 @@ class PSSModel:
             ActuatorRangeError: naming the offending values (in mm).
         """
         rho = np.asarray(rho, dtype=float)
+        lo, hi = self.L + self.rho_min - 1e-12, self.L + self.rho_max + 1e-12
+        if rho.ndim == 1:  # one posture (the closure solver's case): plain floats are faster
+            values = rho.tolist()
+            if all(lo <= v <= hi for v in values):  # False for NaN too
+                return rho
         if not np.all(np.isfinite(rho)):
             raise ActuatorRangeError(f"actuator values must be finite, got {rho.tolist()} m", rho)
-        rel = rho - self.L
-        bad = (rel < self.rho_min - 1e-12) | (rel > self.rho_max + 1e-12)
+        bad = (rho < lo) | (rho > hi)
         if np.any(bad):
             worst = np.atleast_2d(rho)[np.any(np.atleast_2d(bad), axis=-1)][0]
             raise ActuatorRangeError(
@@ -125,11 +129,14 @@ class PSSModel:
             self.check_actuators(rho)
         elif not np.all(np.isfinite(rho)):
             raise ActuatorRangeError(f"actuator values must be finite, got {rho.tolist()} m", rho)
+        if rho.ndim == 1:
+            a = [v + d for v, d in zip(rho.tolist(), self.drho)]
+            if min(abs(v) for v in a) < 1e-12:
+                raise UnreachableError("a carriage coordinate rho_i + drho_i is zero: eq. (4) is singular there")
+            return np.array(self._direct_kinematics_one(*a))
         a = rho + np.asarray(self.drho)
         if np.any(np.abs(a) < 1e-12):
             raise UnreachableError("a carriage coordinate rho_i + drho_i is zero: eq. (4) is singular there")
-        if a.ndim == 1:
-            return np.array(self._direct_kinematics_one(*a.tolist()))
         L2 = np.square(self.leg_lengths)
         a2 = a * a
         pair = np.stack([a2[..., 1] * a2[..., 2], a2[..., 2] * a2[..., 0], a2[..., 0] * a2[..., 1]], axis=-1)

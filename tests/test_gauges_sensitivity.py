@@ -89,3 +89,27 @@ def test_parameter_sets():
     with pytest.raises(GeometryError, match="twice"):
         resolve_parameters("drho_x,drho_x")
     assert {parameter_unit(n) for n in PARAMETERS} == {"mm", "deg"}
+
+
+def test_designs_beyond_the_paper_full_equals_pss_and_ift_matches_fd(rng):
+    from orthoglide_pin.gauges import ExperimentDesign, paper_design, stroke_design, two_gauge_design
+
+    geometry = random_six_parameters(rng)
+    design = paper_design(geometry, fraction=0.3) + stroke_design(geometry, (0.03, -0.05)) + two_gauge_design(geometry)
+    assert len(design.names) == 12 + 12 + 6
+    full = full_model_readings(geometry, design=design).readings
+    np.testing.assert_allclose(full, pss_readings(geometry, design), atol=1e-12)
+    np.testing.assert_allclose(pss_readings_jacobian(geometry, design), ReadingSensitivity(geometry).jacobian("all", design), atol=1e-12)
+    names = ("axis_tilt_x_a", "bar_diff_y", "drho_z")
+    J = ReadingSensitivity(geometry).jacobian(names, design)
+    cols = []
+    for n in names:
+        plus = full_model_readings(geometry.with_parameter(n, geometry.parameter(n) + 1e-6), design=design).readings
+        minus = full_model_readings(geometry.with_parameter(n, geometry.parameter(n) - 1e-6), design=design).readings
+        cols.append((plus - minus) / 2e-6)
+    np.testing.assert_allclose(J, np.stack(cols, 1), atol=1e-9)
+    # the two-gauge observations are absolute: the nominal machine reads zero, and no
+    # Zero reading is shared, so their noise is independent (2 sigma^2 each)
+    two = two_gauge_design(geometry)
+    np.testing.assert_array_equal(two.noise_covariance(1.0), 2 * np.eye(6))
+    assert isinstance(design, ExperimentDesign)

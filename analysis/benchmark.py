@@ -1,0 +1,207 @@
+"""Benchmark: closure solves, the generic alternative, the PSS closed form, sensitivity.
+
+Every figure is measured in the same run, on one core; ratios are against a baseline
+measured in the same process. Nothing here is asserted by a test.
+
+* closure: posture solves per second of the full model (the seven postures of random
+  geometries), with the package's solver (Gauss-Newton, Pinocchio Jacobians, PSS warm
+  start), for six-parameter geometries and for geometries with actuator tilts and
+  offsets (which take Gauss-Newton iterations);
+* the generic path a user would otherwise take: ``scipy.optimize.least_squares`` on the
+  same constraint residual with a finite-difference Jacobian, from the same start;
+* the PSS closed form (eq. 4), vectorised over all postures at once;
+* the implicit-function sensitivity of the twelve readings to all 30 geometric
+  parameters, against central finite differences of full closed-chain solves.
+
+Usage: ``python -m analysis.benchmark [--geometries N] [--json]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import time
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # one core, as the figures claim
+
+import numpy as np  # noqa: E402
+import pinocchio as pin  # noqa: E402
+import scipy  # noqa: E402
+import scipy.optimize  # noqa: E402
+
+from orthoglide_pin import PROTOTYPE, ClosureSolver, OrthoglideModel  # noqa: E402
+from orthoglide_pin.gauges import full_model_readings  # noqa: E402
+from orthoglide_pin.geometry import PARAMETERS  # noqa: E402
+from orthoglide_pin.postures import POSTURES, commanded_actuators  # noqa: E402
+from orthoglide_pin.pss import PSSModel  # noqa: E402
+from orthoglide_pin.sensitivity import ReadingSensitivity  # noqa: E402
+
+
+def machine() -> dict:
+    cpu = platform.processor() or "unknown"
+    try:
+        for line in open("/proc/cpuinfo"):
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return {
+        "cpu": cpu,
+        "cores": os.cpu_count(),
+        "python": platform.python_version(),
+        "pinocchio": pin.__version__,
+        "numpy": np.__version__,
+        "scipy": scipy.__version__,
+    }
+
+
+def random_geometries(rng: np.random.Generator, n: int, errors: bool):
+    out = []
+    for _ in range(n):
+        g = PROTOTYPE.replace(drho=tuple(rng.uniform(-5e-3, 5e-3, 3)), dL=tuple(rng.uniform(-5e-3, 5e-3, 3)))
+        if errors:
+            g = g.replace(
+                axis_tilt=tuple(tuple(np.radians(rng.uniform(-0.3, 0.3, 2))) for _ in range(3)),
+                axis_offset=tuple(tuple(rng.uniform(-5e-4, 5e-4, 2)) for _ in range(3)),
+            )
+        out.append(g)
+    return out
+
+
+def _cases(geometries):
+    return [(ClosureSolver(OrthoglideModel.from_geometry(g)), [commanded_actuators(g, p) for p in POSTURES]) for g in geometries]
+
+
+def time_package(cases, repeat: int) -> tuple[float, float]:
+    """Solves per second and mean iterations of the package's solver."""
+    best, iterations, n = float("inf"), 0, 0
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        iterations, n = 0, 0
+        for solver, rhos in cases:
+            for rho in rhos:
+                iterations += solver.solve(rho).iterations
+                n += 1
+        best = min(best, time.perf_counter() - t0)
+    return n / best, iterations / n
+
+
+def time_generic(cases) -> tuple[float, float]:
+    """Solves per second of scipy least_squares (2-point Jacobian) on the same residual,
+    and the largest configuration difference from the package's answer [rad or m]."""
+    t0 = time.perf_counter()
+    n, worst = 0, 0.0
+    answers = []
+    for solver, rhos in cases:
+        passive = solver.omodel.passive
+        for rho in rhos:
+            q = solver.initial_guess(rho)
+            q[solver.omodel.actuated] = rho - PROTOTYPE.L
+
+            def residual(x, q=q):
+                q[passive] = x
+                return solver.residual(q).copy()
+
+            fit = scipy.optimize.least_squares(residual, q[passive].copy(), jac="2-point", xtol=1e-15, ftol=1e-15, gtol=1e-15)
+            answers.append((solver, rho, fit.x))
+            n += 1
+    elapsed = time.perf_counter() - t0
+    for solver, rho, x in answers:
+        worst = max(worst, float(np.max(np.abs(solver.solve(rho).q[solver.omodel.passive] - x))))
+    return n / elapsed, worst
+
+
+def time_pss(geometries, repeat: int) -> float:
+    """Postures per second of the vectorised PSS direct kinematics (1,400 postures of the
+    actuator box at once, per geometry)."""
+    grid = PROTOTYPE.L + np.random.default_rng(1).uniform(PROTOTYPE.rho_min, PROTOTYPE.rho_max, (len(POSTURES) * 200, 3))
+    models = [PSSModel.from_geometry(g) for g in geometries]
+    best = float("inf")
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        for m in models:
+            m.direct_kinematics(grid)
+        best = min(best, time.perf_counter() - t0)
+    return len(models) * grid.shape[0] / best
+
+
+def time_sensitivity(geometry, eps: float = 1e-6) -> dict:
+    names = tuple(PARAMETERS)
+    t0 = time.perf_counter()
+    S = ReadingSensitivity(geometry)
+    J = S.jacobian(names)
+    t_ift = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    cols = []
+    for name in names:
+        v = geometry.parameter(name)
+        plus = full_model_readings(geometry.with_parameter(name, v + eps)).readings
+        minus = full_model_readings(geometry.with_parameter(name, v - eps)).readings
+        cols.append((plus - minus) / (2 * eps))
+    t_fd = time.perf_counter() - t0
+    return {"ift_s": t_ift, "fd_s": t_fd, "max_difference": float(np.max(np.abs(J - np.stack(cols, 1)))), "parameters": len(names)}
+
+
+def run(geometries: int = 20, repeat: int = 3, seed: int = 0, quiet: bool = True) -> dict:
+    rng = np.random.default_rng(seed)
+    six = _cases(random_geometries(rng, geometries, errors=False))
+    err = _cases(random_geometries(rng, geometries, errors=True))
+    rate_six, it_six = time_package(six, repeat)
+    rate_err, it_err = time_package(err, repeat)
+    generic_six, diff_six = time_generic(six)
+    generic_err, diff_err = time_generic(err)
+    pss_rate = time_pss([s.omodel.geometry for s, _ in six], repeat)
+    sens = time_sensitivity(six[0][0].omodel.geometry)
+    rows = [
+        {"what": "closure, six-parameter geometries (package)", "value": rate_six, "unit": "solves/s", "note": f"{it_six:.2f} iterations"},
+        {"what": "closure, six-parameter geometries (scipy least_squares, FD Jacobian)", "value": generic_six, "unit": "solves/s",
+         "note": f"package is {rate_six / generic_six:.0f}x faster; answers differ by {diff_six:.1e}"},
+        {"what": "closure, with tilts and offsets (package)", "value": rate_err, "unit": "solves/s", "note": f"{it_err:.2f} iterations"},
+        {"what": "closure, with tilts and offsets (scipy least_squares, FD Jacobian)", "value": generic_err, "unit": "solves/s",
+         "note": f"package is {rate_err / generic_err:.0f}x faster; answers differ by {diff_err:.1e}"},
+        {"what": "PSS closed form, vectorised", "value": pss_rate, "unit": "postures/s",
+         "note": f"{pss_rate / rate_six:.0f}x the full model (six parameters)"},
+        {"what": f"sensitivity of 12 readings to {sens['parameters']} parameters (implicit function)", "value": sens["ift_s"] * 1e3,
+         "unit": "ms", "note": "model build included"},
+        {"what": f"same by central finite differences ({2 * sens['parameters']} x 7 solves)", "value": sens["fd_s"] * 1e3, "unit": "ms",
+         "note": f"{sens['fd_s'] / sens['ift_s']:.0f}x slower; largest difference {sens['max_difference']:.1e}"},
+    ]
+    result = {"machine": machine(), "geometries": geometries, "postures_per_geometry": len(POSTURES), "rows": rows}
+    if not quiet:
+        print(format_table(result))
+    return result
+
+
+def format_table(result: dict) -> str:
+    m = result["machine"]
+    lines = [
+        f"machine: {m['cpu']}, {m['cores']} cores (one used); Python {m['python']}, pin {m['pinocchio']}, "
+        f"numpy {m['numpy']}, scipy {m['scipy']}",
+        f"{result['geometries']} random geometries x {result['postures_per_geometry']} postures",
+        "",
+        f"| {'measurement':72} | {'value':>12} | {'unit':10} | note |",
+        f"|{'-' * 74}|{'-' * 14}|{'-' * 12}|------|",
+    ]
+    for r in result["rows"]:
+        lines.append(f"| {r['what']:72} | {r['value']:12.4g} | {r['unit']:10} | {r['note']} |")
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--geometries", type=int, default=20)
+    parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--json", action="store_true")
+    args = parser.parse_args(argv)
+    result = run(args.geometries, args.repeat, args.seed, quiet=args.json)
+    if args.json:
+        print(json.dumps(result))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

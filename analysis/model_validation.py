@@ -1,0 +1,89 @@
+"""Full multibody model versus the PSS model, and what a six-parameter calibration absorbs.
+
+Usage: ``python -m analysis.model_validation [--samples N] [--grid G] [--seed S] [--json]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+import numpy as np
+
+from orthoglide_pin import PROTOTYPE, Geometry
+from orthoglide_pin.comparison import beyond_assumptions, six_parameter_agreement
+from orthoglide_pin.geometry import ERROR_PARAMETERS, from_boundary, parameter_unit
+from orthoglide_pin.sensitivity import ReadingSensitivity
+
+
+def absorbed_by_calibration(geometry: Geometry = PROTOTYPE) -> list[dict]:
+    """Per error parameter: r.m.s. reading change per mm or deg, and what is left after
+    fitting the six parameters to it (its Jacobian column outside the six's span)."""
+    S = ReadingSensitivity(geometry)
+    J6 = S.jacobian("all")
+    Q, _ = np.linalg.qr(J6)
+    Je = S.jacobian(ERROR_PARAMETERS)
+    rows = []
+    for k, name in enumerate(ERROR_PARAMETERS):
+        column = Je[:, k] * from_boundary(name, 1.0) * 1e3  # mm per unit
+        left = column - Q @ (Q.T @ column)
+        rows.append(
+            {
+                "parameter": name,
+                "unit": parameter_unit(name),
+                "readings_rms_mm_per_unit": float(np.sqrt(np.mean(column**2))),
+                "left_after_calibration_rms_mm_per_unit": float(np.sqrt(np.mean(left**2))),
+            }
+        )
+    return rows
+
+
+def run(samples: int = 20, grid: int = 3, seed: int = 0, geometry: Geometry = PROTOTYPE, quiet: bool = True) -> dict:
+    six = six_parameter_agreement(geometry, samples=samples, seed=seed, grid=grid)
+    effects = beyond_assumptions(geometry, grid=grid)
+    result = {
+        "six_parameters": {
+            "max_tcp_difference_mm": six.max_tcp_difference_m * 1e3,
+            "max_orientation_error_mrad": six.max_orientation_error_rad * 1e3,
+            "max_closure_residual_mm": six.max_closure_residual_m * 1e3,
+            "max_reading_difference_mm": six.max_reading_difference_m * 1e3,
+            "postures": six.postures,
+        },
+        "beyond_assumptions": [
+            {
+                "parameter": e.parameter,
+                "magnitude": e.magnitude,
+                "unit": e.unit,
+                "max_tcp_difference_mm": e.discrepancy.max_tcp_difference_m * 1e3,
+                "max_orientation_error_mrad": e.discrepancy.max_orientation_error_rad * 1e3,
+                "closure_residual_mm": e.discrepancy.max_closure_residual_m * 1e3,
+                "max_reading_change_mm": e.discrepancy.max_reading_difference_m * 1e3,
+            }
+            for e in effects
+        ],
+        "absorbed_by_calibration": absorbed_by_calibration(geometry),
+    }
+    if not quiet:
+        s = result["six_parameters"]
+        print(f"six parameters, {s['postures']} postures: TCP {s['max_tcp_difference_mm']:.1e} mm, readings {s['max_reading_difference_mm']:.1e} mm")
+        print(f"{'parameter':22} {'unit':>4} {'readings rms/unit [mm]':>24} {'left after calibration [mm]':>28}")
+        for r in result["absorbed_by_calibration"]:
+            print(f"{r['parameter']:22} {r['unit']:>4} {r['readings_rms_mm_per_unit']:24.4f} {r['left_after_calibration_rms_mm_per_unit']:28.4f}")
+    return result
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--samples", type=int, default=20)
+    parser.add_argument("--grid", type=int, default=3)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--json", action="store_true")
+    args = parser.parse_args(argv)
+    result = run(args.samples, args.grid, args.seed, quiet=args.json)
+    if args.json:
+        print(json.dumps(result))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
