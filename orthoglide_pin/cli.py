@@ -70,6 +70,14 @@ def get_argument_parser() -> argparse.ArgumentParser:
     calibrate.add_argument("--model", choices=("full", "pss"), default="full", help="model fitted by the nonlinear method")
     calibrate.add_argument("--json", action="store_true", help="print one JSON object (lengths in mm)")
     calibrate.set_defaults(handler=_cmd_calibrate)
+    report = sub.add_parser("report", help="the whole study of a geometry: report.md/.html/.json, plots, 3D page")
+    _add_geometry(report)
+    report.add_argument("--out", default="orthoglide-report", metavar="DIR", help="output folder (default orthoglide-report/)")
+    report.add_argument("--sigma", type=float, default=0.01, metavar="MM", help="gauge noise std [mm] (default 0.01)")
+    report.add_argument("--force", action="store_true", help="replace an existing output folder")
+    report.add_argument("--quick", action="store_true", help="reduced settings (a few seconds; for tests)")
+    report.set_defaults(handler=_cmd_report)
+
     view = sub.add_parser("view", help="show the mechanism, the gauges and the sensitivity in meshcat")
     _add_geometry(view)
     shown = view.add_mutually_exclusive_group()
@@ -375,6 +383,22 @@ def _cmd_calibrate(args: argparse.Namespace) -> int:
     print(f"{'reading':8} {'before [mm]':>12} {'after [mm]':>12}")
     for label, b, a in zip(labels, _mm(result.residuals_before), _mm(result.residuals_after)):
         print(f"{label:8} {b:12.4f} {a:12.4f}")
+    return 0
+
+
+def _cmd_report(args: argparse.Namespace) -> int:
+    from .report import QUICK, ReportSettings, write_report
+
+    geometry = _geometry(args)
+    out = write_report(
+        args.out,
+        geometry,
+        sigma_mm=args.sigma,
+        force=args.force,
+        settings=QUICK if args.quick else ReportSettings(),
+        geometry_source=args.geometry or "built-in prototype",
+    )
+    print(f"wrote {out}/report.md, report.html, report.json and the plots")
     return 0
 
 

@@ -111,7 +111,10 @@ def identify_linear(
     names = resolve_parameters(names)
     S = _combination(combine)
     readings = check_readings(readings, S.shape[0])
-    J = S @ np.asarray(jacobian_si)
+    J = np.asarray(jacobian_si)
+    if J.shape != (len(READINGS), len(names)):
+        raise ValueError(f"the Jacobian must be {len(READINGS)} x {len(names)} (one column per parameter), got {J.shape}")
+    J = S @ J
     require_identifiable(J, names)
     before = readings - (np.zeros(S.shape[0]) if predicted is None else S @ predicted)
     theta = np.linalg.lstsq(J, before, rcond=None)[0]

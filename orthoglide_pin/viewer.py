@@ -16,6 +16,8 @@ The only module that imports meshcat. :func:`build_scene` draws on any
 
 from __future__ import annotations
 
+import contextlib
+import io
 import math
 import subprocess
 from dataclasses import dataclass, field
@@ -271,7 +273,9 @@ class MeshcatServer:
     """
 
     def __init__(self) -> None:
-        self.vis = meshcat.Visualizer()
+        # meshcat prints its URL on creation; callers print it when the user needs it.
+        with contextlib.redirect_stdout(io.StringIO()):
+            self.vis = meshcat.Visualizer()
 
     @property
     def url(self) -> str:

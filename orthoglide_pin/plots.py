@@ -1,0 +1,95 @@
+"""Figures of the report (matplotlib, Agg backend). Every axis names its unit."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+
+def _save(fig, path: Path) -> Path:
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def sensitivity_heatmap(J: np.ndarray, readings, parameters, units, path: Path) -> Path:
+    """12 x k reading sensitivity, mm per mm or per deg."""
+    fig, ax = plt.subplots(figsize=(max(6.0, 0.32 * len(parameters) + 2.5), 5.0))
+    vmax = float(np.max(np.abs(J))) or 1.0
+    im = ax.imshow(J, cmap="RdBu_r", vmin=-vmax, vmax=vmax, aspect="auto")
+    ax.set_xticks(range(len(parameters)), [f"{p} [{u}]" for p, u in zip(parameters, units)], rotation=90, fontsize=7)
+    ax.set_yticks(range(len(readings)), readings)
+    ax.set_xlabel("parameter [unit]")
+    ax.set_ylabel("reading")
+    fig.colorbar(im, ax=ax, label="d(reading)/d(parameter) [mm per mm or per deg]")
+    ax.set_title("Sensitivity of the twelve gauge readings (full model)")
+    return _save(fig, path)
+
+
+def singular_values(sets: dict[str, np.ndarray], path: Path) -> Path:
+    fig, ax = plt.subplots(figsize=(6.5, 4.0))
+    for name, s in sets.items():
+        s = np.asarray(s)
+        ax.semilogy(np.arange(1, s.size + 1), np.maximum(s, 1e-17), "o-", label=name)
+    ax.set_xlabel("index")
+    ax.set_ylabel("singular value [mm per mm or per deg]")
+    ax.set_title("Singular values of the reading Jacobian per parameter set")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    return _save(fig, path)
+
+
+def std_vs_sigma(sigmas_mm: np.ndarray, curves: dict[str, np.ndarray], path: Path) -> Path:
+    fig, ax = plt.subplots(figsize=(6.5, 4.0))
+    for name, values in curves.items():
+        ax.loglog(sigmas_mm, values, label=name)
+    ax.set_xlabel("gauge noise sigma [mm]")
+    ax.set_ylabel("std of the estimate [mm]")
+    ax.set_title("Estimate precision, eq. (12) with the correlated noise of eq. (14)")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    return _save(fig, path)
+
+
+def workspace_difference(x_mm, y_mm, maps: dict[str, np.ndarray], path: Path) -> Path:
+    """Full-vs-PSS TCP difference over the z = 0 slice of the workspace (log10 mm);
+    NaN (blank) where the actuators cannot reach."""
+    fig, axes = plt.subplots(1, len(maps), figsize=(5.2 * len(maps), 4.2))
+    axes = np.atleast_1d(axes)
+    for ax, (title, values) in zip(axes, maps.items()):
+        shown = np.where(np.isnan(values), np.nan, np.log10(np.maximum(values, 1e-16)))
+        im = ax.pcolormesh(x_mm, y_mm, np.ma.masked_invalid(shown), shading="auto", cmap="viridis")
+        ax.set_xlabel("TCP x [mm]")
+        ax.set_ylabel("TCP y [mm]")
+        ax.set_title(title, fontsize=9)
+        ax.set_aspect("equal")
+        fig.colorbar(im, ax=ax, label="log10 |TCP full - TCP PSS| [mm]")
+    return _save(fig, path)
+
+
+def monte_carlo_histograms(errors_mm: np.ndarray, predicted_std_mm: np.ndarray, labels, path: Path) -> Path:
+    n = errors_mm.shape[1]
+    cols = 3
+    rows = int(np.ceil(n / cols))
+    fig, axes = plt.subplots(rows, cols, figsize=(11, 2.8 * rows))
+    for k, ax in enumerate(np.ravel(axes)):
+        if k >= n:
+            ax.axis("off")
+            continue
+        e = errors_mm[:, k]
+        ax.hist(e, bins=30, density=True, alpha=0.6, color="tab:blue", label="Monte Carlo")
+        s = predicted_std_mm[k]
+        x = np.linspace(-4 * s, 4 * s, 200)
+        ax.plot(x, np.exp(-0.5 * (x / s) ** 2) / (s * np.sqrt(2 * np.pi)), "r-", label="eq. (12)")
+        ax.set_title(f"{labels[k]}: std {e.std(ddof=1):.3g} vs {s:.3g} mm", fontsize=9)
+        ax.set_xlabel("estimate - truth [mm]")
+        ax.locator_params(axis="x", nbins=5)
+        ax.set_ylabel("density [1/mm]")
+    np.ravel(axes)[0].legend(fontsize=7)
+    return _save(fig, path)

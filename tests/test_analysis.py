@@ -1,0 +1,56 @@
+"""Every analysis script's run(...) on a small case."""
+
+import numpy as np
+import pytest
+
+from analysis import benchmark, identifiability, model_validation, monte_carlo, reproduce_paper
+
+
+def test_reproduce_paper_run():
+    result = reproduce_paper.run()
+    assert set(result) == {"table1", "table2_3", "section_3_4"}
+    assert result["section_3_4"]["rms_std_mm"] == pytest.approx(0.726, abs=0.002)
+
+
+def test_model_validation_run():
+    result = model_validation.run(samples=1, grid=2)
+    assert result["six_parameters"]["max_tcp_difference_mm"] < 1e-9
+    rows = {r["parameter"]: r for r in result["absorbed_by_calibration"]}
+    # a tilt leaves about half of its signature after calibrating the six parameters
+    tilt = rows["axis_tilt_x_a"]
+    assert 0.3 < tilt["left_after_calibration_rms_mm_per_unit"] / tilt["readings_rms_mm_per_unit"] < 0.7
+
+
+def test_identifiability_run():
+    result = identifiability.run(budget=3)
+    table = {(r["design"], r["set"]): r for r in result["table"]}
+    paper = table[("paper (7 postures)", "six")]
+    assert paper["rank"] == 6 and paper["max_std"] == pytest.approx(0.727, abs=0.001)
+    # Fig. 4a alone (6 observations, X and Y legs against the XY plane) cannot identify the six
+    assert table[("Fig. 4a two-gauge only", "six")]["rank"] < 6
+    # intermediate postures make the actuator tilts much better conditioned
+    with_mid = table[("paper + half strokes (13 postures)", "six+tilts")]
+    assert with_mid["condition_number"] < table[("paper (7 postures)", "six+tilts")]["condition_number"] / 5
+    assert len(result["greedy"]["choices"]) == 3
+
+
+def test_monte_carlo_run_is_reproducible_whatever_the_jobs():
+    one = monte_carlo.run(trials=4, jobs=1, seed=5, method="linear")
+    two = monte_carlo.run(trials=4, jobs=2, seed=5, method="linear")
+    np.testing.assert_array_equal(one["errors_mm"], two["errors_mm"])
+    assert len(one["std_mm"]) == 6
+
+
+def test_monte_carlo_fixed_tilt_biases_the_combinations():
+    clean = monte_carlo.run(trials=20, seed=1, method="linear", sigma_mm=1e-4)
+    tilted = monte_carlo.run(trials=20, seed=1, method="linear", sigma_mm=1e-4, fixed_tilt_deg=0.1)
+    assert max(abs(b) for b in tilted["combination_bias_mm"]) > 10 * max(abs(b) for b in clean["combination_bias_mm"])
+
+
+def test_benchmark_run():
+    result = benchmark.run(geometries=2, repeat=1)
+    assert {"cpu", "cores", "pinocchio"} <= set(result["machine"])
+    values = {r["what"]: r["value"] for r in result["rows"]}
+    assert all(v > 0 for v in values.values())
+    table = benchmark.format_table(result)
+    assert all(r["what"] in table for r in result["rows"])
