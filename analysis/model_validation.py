@@ -42,25 +42,8 @@ def run(samples: int = 20, grid: int = 3, seed: int = 0, geometry: Geometry = PR
     six = six_parameter_agreement(geometry, samples=samples, seed=seed, grid=grid)
     effects = beyond_assumptions(geometry, grid=grid)
     result = {
-        "six_parameters": {
-            "max_tcp_difference_mm": six.max_tcp_difference_m * 1e3,
-            "max_orientation_error_mrad": six.max_orientation_error_rad * 1e3,
-            "max_closure_residual_mm": six.max_closure_residual_m * 1e3,
-            "max_reading_difference_mm": six.max_reading_difference_m * 1e3,
-            "postures": six.postures,
-        },
-        "beyond_assumptions": [
-            {
-                "parameter": e.parameter,
-                "magnitude": e.magnitude,
-                "unit": e.unit,
-                "max_tcp_difference_mm": e.discrepancy.max_tcp_difference_m * 1e3,
-                "max_orientation_error_mrad": e.discrepancy.max_orientation_error_rad * 1e3,
-                "closure_residual_mm": e.discrepancy.max_closure_residual_m * 1e3,
-                "max_reading_change_mm": e.discrepancy.max_reading_difference_m * 1e3,
-            }
-            for e in effects
-        ],
+        "six_parameters": six.to_mm(),
+        "beyond_assumptions": [e.to_mm() for e in effects],
         "absorbed_by_calibration": absorbed_by_calibration(geometry),
     }
     if not quiet:

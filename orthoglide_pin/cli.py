@@ -181,26 +181,8 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     effects = beyond_assumptions(geometry, params, grid=args.grid)
     report = {
         "units": "mm",
-        "six_parameters": {
-            "max_tcp_difference_mm": six.max_tcp_difference_m * 1e3,
-            "max_orientation_error_mrad": six.max_orientation_error_rad * 1e3,
-            "max_closure_residual_mm": six.max_closure_residual_m * 1e3,
-            "max_reading_difference_mm": six.max_reading_difference_m * 1e3,
-            "postures": six.postures,
-            "geometries": args.samples + 1,
-        },
-        "beyond_assumptions": [
-            {
-                "parameter": e.parameter,
-                "magnitude": e.magnitude,
-                "unit": e.unit,
-                "max_tcp_difference_mm": e.discrepancy.max_tcp_difference_m * 1e3,
-                "max_orientation_error_mrad": e.discrepancy.max_orientation_error_rad * 1e3,
-                "closure_residual_mm": e.discrepancy.max_closure_residual_m * 1e3,
-                "max_reading_change_mm": e.discrepancy.max_reading_difference_m * 1e3,
-            }
-            for e in effects
-        ],
+        "six_parameters": {**six.to_mm(), "geometries": args.samples + 1},
+        "beyond_assumptions": [e.to_mm() for e in effects],
     }
     if args.json:
         print(json.dumps(report))
@@ -416,6 +398,7 @@ def _cmd_view(args: argparse.Namespace) -> int:
         folder = target.parent if str(target.parent) else Path(".")
         if not folder.is_dir() or not os.access(folder, os.W_OK):
             raise OrthoglideError(f"cannot write {target}: folder {folder} is missing or not writable")
+    from .files import write_text_atomically
     from .viewer import MeshcatServer, build_scene, check_scene_arguments, static_page
 
     check_scene_arguments(geometry, args.posture, args.animate, args.param, args.exaggerate)
@@ -427,13 +410,7 @@ def _cmd_view(args: argparse.Namespace) -> int:
             print(info.arrow_caption)
         if target is not None:
             html = static_page(server.vis, info.arrow_caption)
-            tmp = target.with_name(f".{target.name}.tmp{os.getpid()}")
-            try:
-                tmp.write_text(html, encoding="utf-8")
-                os.replace(tmp, target)
-            except OSError as exc:
-                tmp.unlink(missing_ok=True)
-                raise OrthoglideError(f"cannot write {target}: {exc.strerror}") from None
+            write_text_atomically(target, html, force=args.force)
             print(f"wrote {target} ({len(html) / 1e6:.1f} MB, opens without a server)")
             return 0
         print(f"meshcat scene at {server.url} (posture: {info.posture}); Ctrl-C to stop", flush=True)

@@ -58,6 +58,16 @@ class Discrepancy(NamedTuple):
     max_reading_difference_m: float
     postures: int
 
+    def to_mm(self) -> dict:
+        """The figures in boundary units (mm, mrad), as written by the CLI and the report."""
+        return {
+            "max_tcp_difference_mm": self.max_tcp_difference_m * 1e3,
+            "max_orientation_error_mrad": self.max_orientation_error_rad * 1e3,
+            "max_closure_residual_mm": self.max_closure_residual_m * 1e3,
+            "max_reading_difference_mm": self.max_reading_difference_m * 1e3,
+            "postures": self.postures,
+        }
+
 
 def discrepancy(geometry: Geometry, grid: int = 3, pss_geometry: Geometry | None = None) -> Discrepancy:
     """Full model of ``geometry`` against the PSS model of ``pss_geometry``'s six parameters.
@@ -113,6 +123,19 @@ class ErrorEffect(NamedTuple):
     magnitude: float
     unit: str
     discrepancy: Discrepancy
+
+    def to_mm(self) -> dict:
+        """One row of the ``beyond_assumptions`` table (mm, mrad)."""
+        d = self.discrepancy
+        return {
+            "parameter": self.parameter,
+            "magnitude": self.magnitude,
+            "unit": self.unit,
+            "max_tcp_difference_mm": d.max_tcp_difference_m * 1e3,
+            "max_orientation_error_mrad": d.max_orientation_error_rad * 1e3,
+            "closure_residual_mm": d.max_closure_residual_m * 1e3,
+            "max_reading_change_mm": d.max_reading_difference_m * 1e3,
+        }
 
 
 def beyond_assumptions(

@@ -16,12 +16,12 @@ from __future__ import annotations
 import csv
 import io
 import math
-import os
 from pathlib import Path
 
 import numpy as np
 
 from .errors import OrthoglideError
+from .files import write_text_atomically
 from .gauges import READINGS
 
 HEADER = ("reading", "value_mm")
@@ -88,14 +88,7 @@ def format_readings(readings_m: np.ndarray, comment: str | None = None) -> str:
 
 def write_readings(path: str | Path, readings_m: np.ndarray, comment: str | None = None, force: bool = False) -> None:
     """Write a readings CSV; refuse to overwrite an existing file unless ``force``."""
-    path = Path(path)
-    if path.exists() and not force:
-        raise MeasurementError(f"refusing to overwrite {path} (use --force)")
-    text = format_readings(readings_m, comment)
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
     try:
-        tmp.write_text(text, encoding="utf-8")
-        os.replace(tmp, path)
-    except OSError as exc:
-        tmp.unlink(missing_ok=True)
-        raise MeasurementError(f"cannot write {path}: {exc.strerror}") from None
+        write_text_atomically(path, format_readings(readings_m, comment), force=force)
+    except OrthoglideError as exc:
+        raise MeasurementError(str(exc)) from None

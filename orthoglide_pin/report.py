@@ -235,19 +235,8 @@ def _build(folder: Path, geometry: Geometry, sigma_mm: float, settings: ReportSe
         return six, effects
 
     six, effects = progress.step("model validation (full vs PSS)", validation)
-    data["six_parameters"] = {
-        "max_tcp_difference_mm": six.max_tcp_difference_m * 1e3, "max_orientation_error_mrad": six.max_orientation_error_rad * 1e3,
-        "max_closure_residual_mm": six.max_closure_residual_m * 1e3, "max_reading_difference_mm": six.max_reading_difference_m * 1e3,
-        "postures": six.postures, "geometries": settings.samples + 1,
-    }
-    data["beyond_assumptions"] = [
-        {"parameter": e.parameter, "magnitude": e.magnitude, "unit": e.unit,
-         "max_tcp_difference_mm": e.discrepancy.max_tcp_difference_m * 1e3,
-         "max_orientation_error_mrad": e.discrepancy.max_orientation_error_rad * 1e3,
-         "closure_residual_mm": e.discrepancy.max_closure_residual_m * 1e3,
-         "max_reading_change_mm": e.discrepancy.max_reading_difference_m * 1e3}
-        for e in effects
-    ]
+    data["six_parameters"] = {**six.to_mm(), "geometries": settings.samples + 1}
+    data["beyond_assumptions"] = [e.to_mm() for e in effects]
     s6 = data["six_parameters"]
     doc.h(2, "3. Model validation")
     doc.p(
