@@ -101,7 +101,7 @@ def time_generic(cases) -> tuple[float, float]:
             q = solver.initial_guess(rho)
             q[solver.omodel.actuated] = rho - PROTOTYPE.L
 
-            def residual(x, q=q):
+            def residual(x, q=q, solver=solver, passive=passive):
                 q[passive] = x
                 return solver.residual(q).copy()
 
@@ -157,17 +157,37 @@ def run(geometries: int = 20, repeat: int = 3, seed: int = 0, quiet: bool = True
     sens = time_sensitivity(six[0][0].omodel.geometry)
     rows = [
         {"what": "closure, six-parameter geometries (package)", "value": rate_six, "unit": "solves/s", "note": f"{it_six:.2f} iterations"},
-        {"what": "closure, six-parameter geometries (scipy least_squares, FD Jacobian)", "value": generic_six, "unit": "solves/s",
-         "note": f"package is {rate_six / generic_six:.0f}x faster; answers differ by {diff_six:.1e}"},
+        {
+            "what": "closure, six-parameter geometries (scipy least_squares, FD Jacobian)",
+            "value": generic_six,
+            "unit": "solves/s",
+            "note": f"package is {rate_six / generic_six:.0f}x faster; answers differ by {diff_six:.1e}",
+        },
         {"what": "closure, with tilts and offsets (package)", "value": rate_err, "unit": "solves/s", "note": f"{it_err:.2f} iterations"},
-        {"what": "closure, with tilts and offsets (scipy least_squares, FD Jacobian)", "value": generic_err, "unit": "solves/s",
-         "note": f"package is {rate_err / generic_err:.0f}x faster; answers differ by {diff_err:.1e}"},
-        {"what": "PSS closed form, vectorised", "value": pss_rate, "unit": "postures/s",
-         "note": f"{pss_rate / rate_six:.0f}x the full model (six parameters)"},
-        {"what": f"sensitivity of 12 readings to {sens['parameters']} parameters (implicit function)", "value": sens["ift_s"] * 1e3,
-         "unit": "ms", "note": "model build included"},
-        {"what": f"same by central finite differences ({2 * sens['parameters']} x 7 solves)", "value": sens["fd_s"] * 1e3, "unit": "ms",
-         "note": f"{sens['fd_s'] / sens['ift_s']:.0f}x slower; largest difference {sens['max_difference']:.1e}"},
+        {
+            "what": "closure, with tilts and offsets (scipy least_squares, FD Jacobian)",
+            "value": generic_err,
+            "unit": "solves/s",
+            "note": f"package is {rate_err / generic_err:.0f}x faster; answers differ by {diff_err:.1e}",
+        },
+        {
+            "what": "PSS closed form, vectorised",
+            "value": pss_rate,
+            "unit": "postures/s",
+            "note": f"{pss_rate / rate_six:.0f}x the full model (six parameters)",
+        },
+        {
+            "what": f"sensitivity of 12 readings to {sens['parameters']} parameters (implicit function)",
+            "value": sens["ift_s"] * 1e3,
+            "unit": "ms",
+            "note": "model build included",
+        },
+        {
+            "what": f"same by central finite differences ({2 * sens['parameters']} x 7 solves)",
+            "value": sens["fd_s"] * 1e3,
+            "unit": "ms",
+            "note": f"{sens['fd_s'] / sens['ift_s']:.0f}x slower; largest difference {sens['max_difference']:.1e}",
+        },
     ]
     result = {"machine": machine(), "geometries": geometries, "postures_per_geometry": len(POSTURES), "rows": rows}
     if not quiet:

@@ -70,9 +70,7 @@ def assess(sensitivity: ReadingSensitivity, design: ExperimentDesign, names: tup
     return out
 
 
-def greedy_d_optimal(
-    geometry: Geometry, names: tuple[str, ...], budget: int, candidates_mm=(-100, -80, -60, -40, -20, 20, 40, 60)
-) -> dict:
+def greedy_d_optimal(geometry: Geometry, names: tuple[str, ...], budget: int, candidates_mm=(-100, -80, -60, -40, -20, 20, 40, 60)) -> dict:
     """Choose ``budget`` (leg, stroke) postures greedily by the D-criterion.
 
     A chosen posture adds the two gauges of that leg, read against Zero. Starts empty;
@@ -108,7 +106,9 @@ def greedy_d_optimal(
         best = max((k for k in range(len(candidates)) if k not in chosen), key=lambda k: criterion(chosen + [k]))
         chosen.append(best)
         regular, value = criterion(chosen)
-        history.append({"leg": "xyz"[candidates[best][0]], "stroke_mm": candidates[best][1] * 1e3, "regular": bool(regular), "log_det": float(value)})
+        history.append(
+            {"leg": "xyz"[candidates[best][0]], "stroke_mm": candidates[best][1] * 1e3, "regular": bool(regular), "log_det": float(value)}
+        )
     return {"criterion": "D-optimal, log det(J^T E^-1 J), J in mm per mm or deg", "parameters": list(names), "choices": history}
 
 
@@ -127,7 +127,10 @@ def run(sigma_mm: float = 0.01, budget: int = 9, geometry: Geometry = PROTOTYPE,
             cond = f"{r['condition_number']:10.3g}" if r["condition_number"] else f"{'-':>10}"
             std = f"{r['max_std']:10.4f}" if r["max_std"] is not None else f"{'-':>10}"
             print(f"{r['design']:36} {r['set']:18} {r['observations']:4d} {r['rank']:3d}/{r['parameters']:<2d}{cond} {std}")
-        print("\ngreedy D-optimal strokes for six + tilts: " + ", ".join(f"{c['leg']}{c['stroke_mm']:+g}" for c in result["greedy"]["choices"]))
+        print(
+            "\ngreedy D-optimal strokes for six + tilts: "
+            + ", ".join(f"{c['leg']}{c['stroke_mm']:+g}" for c in result["greedy"]["choices"])
+        )
     return result
 
 

@@ -48,10 +48,16 @@ def run(samples: int = 20, grid: int = 3, seed: int = 0, geometry: Geometry = PR
     }
     if not quiet:
         s = result["six_parameters"]
-        print(f"six parameters, {s['postures']} postures: TCP {s['max_tcp_difference_mm']:.1e} mm, readings {s['max_reading_difference_mm']:.1e} mm")
+        print(
+            f"six parameters, {s['postures']} postures: TCP {s['max_tcp_difference_mm']:.1e} mm, "
+            f"readings {s['max_reading_difference_mm']:.1e} mm"
+        )
         print(f"{'parameter':22} {'unit':>4} {'readings rms/unit [mm]':>24} {'left after calibration [mm]':>28}")
         for r in result["absorbed_by_calibration"]:
-            print(f"{r['parameter']:22} {r['unit']:>4} {r['readings_rms_mm_per_unit']:24.4f} {r['left_after_calibration_rms_mm_per_unit']:28.4f}")
+            print(
+                f"{r['parameter']:22} {r['unit']:>4} {r['readings_rms_mm_per_unit']:24.4f} "
+                f"{r['left_after_calibration_rms_mm_per_unit']:28.4f}"
+            )
     return result
 
 

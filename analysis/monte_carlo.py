@@ -112,7 +112,10 @@ def run(
         for k, name in enumerate(result["parameters"]):
             print(f"{name:16} {result['bias_mm'][k]:10.4f} {result['std_mm'][k]:10.4f} {result['predicted_std_mm'][k]:10.4f}")
         for k, name in enumerate(result["combinations"]):
-            print(f"{name:16} {result['combination_bias_mm'][k]:10.4f} {result['combination_std_mm'][k]:10.4f} {result['combination_predicted_std_mm'][k]:10.4f}")
+            print(
+                f"{name:16} {result['combination_bias_mm'][k]:10.4f} {result['combination_std_mm'][k]:10.4f} "
+                f"{result['combination_predicted_std_mm'][k]:10.4f}"
+            )
     return result
 
 

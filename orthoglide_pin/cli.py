@@ -9,7 +9,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -92,9 +92,7 @@ def get_argument_parser() -> argparse.ArgumentParser:
 
 
 def _add_geometry(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument(
-        "--geometry", metavar="FILE", help="geometry YAML (mm, deg); default: the built-in prototype"
-    )
+    parser.add_argument("--geometry", metavar="FILE", help="geometry YAML (mm, deg); default: the built-in prototype")
 
 
 def _geometry(args: argparse.Namespace) -> Geometry:
@@ -134,8 +132,7 @@ def _cmd_postures(args: argparse.Namespace) -> int:
         return 0
     print(f"Seven calibration postures, full model (L = {geometry.L * 1e3:g} mm); lengths in mm")
     header = (
-        f"{'posture':8} {'rho_x':>9} {'rho_y':>9} {'rho_z':>9}   {'tcp_x':>9} {'tcp_y':>9} {'tcp_z':>9}"
-        f"   {'residual [mm]':>13} {'iter':>4}"
+        f"{'posture':8} {'rho_x':>9} {'rho_y':>9} {'rho_z':>9}   {'tcp_x':>9} {'tcp_y':>9} {'tcp_z':>9}   {'residual [mm]':>13} {'iter':>4}"
     )
     print(header)
     for row in rows:
@@ -302,7 +299,9 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
         print(f"eq. (11) analytic Jacobian: largest difference from the full model {report['max_difference_full_vs_analytic']:.2e}")
     print(f"rank {info.rank} of {len(names)}; singular values " + " ".join(f"{v:.4g}" for v in info.singular_values))
     if info.identifiable:
-        print(f"condition number {info.condition_number:.4g} (mm/mm, mm/deg scaling), {info.condition_number_normalised:.4g} (unit columns)")
+        print(
+            f"condition number {info.condition_number:.4g} (mm/mm, mm/deg scaling), {info.condition_number_normalised:.4g} (unit columns)"
+        )
         print(f"std of the estimates for sigma = {args.sigma:g} mm (eq. 12 with the correlated noise of eq. 14; GLS):")
         for n in names:
             unit = parameter_unit(n)

@@ -27,7 +27,6 @@ from .errors import ActuatorRangeError, ClosureError
 from .geometry import Geometry
 from .model import OrthoglideModel
 from .pss import PSSModel
-from .urdf import LEG_FRAMES
 
 #: Residual norm below which a closure counts as exact [m].
 EXACT_TOLERANCE = 1e-12

@@ -56,9 +56,7 @@ def gls_covariance(jacobian: np.ndarray, sigma: float, design: ExperimentDesign 
     return np.linalg.inv(J.T @ np.linalg.solve(E, J))
 
 
-def sample_reading_noise(
-    rng: np.random.Generator, sigma: float, n_samples: int, design: ExperimentDesign | None = None
-) -> np.ndarray:
+def sample_reading_noise(rng: np.random.Generator, sigma: float, n_samples: int, design: ExperimentDesign | None = None) -> np.ndarray:
     """Simulated observation errors (n_samples x observations) from independent raw-reading noise."""
     check_sigma(sigma)
     design = _design(design)

@@ -105,7 +105,7 @@ class ExperimentDesign:
         C = self.combination
         return sigma * sigma * (C @ C.T)
 
-    def __add__(self, other: "ExperimentDesign") -> "ExperimentDesign":
+    def __add__(self, other: ExperimentDesign) -> ExperimentDesign:
         return ExperimentDesign(self.observations + other.observations)
 
 
@@ -218,12 +218,12 @@ def _crossing_jacobian(design: ExperimentDesign, midlines: Midlines) -> np.ndarr
     for c in design.crossings:
         B0, dB0, C0, dC0 = midlines[(0, 0.0)][c.leg]
         B, dB, C, dC = midlines[posture_key(c.leg, c.stroke)][c.leg]
-        l, d = c.leg, c.direction
+        a, d = c.leg, c.direction
         g = B0 + c.fraction * (C0 - B0)
         dg = dB0 + c.fraction * (dC0 - dB0)
-        span = C[l] - B[l]
-        mu = (g[l] - B[l]) / span
-        dmu = (dg[l] - dB[l] - mu * (dC[l] - dB[l])) / span
+        span = C[a] - B[a]
+        mu = (g[a] - B[a]) / span
+        dmu = (dg[a] - dB[a] - mu * (dC[a] - dB[a])) / span
         rows.append(dB[d] + dmu * (C[d] - B[d]) + mu * (dC[d] - dB[d]))
     return np.array(rows)
 
@@ -272,9 +272,7 @@ def full_model_midlines(geometry: Geometry, design: ExperimentDesign, solver: Cl
     return midlines, worst, exact, tcp
 
 
-def full_model_readings(
-    geometry: Geometry, solver: ClosureSolver | None = None, design: ExperimentDesign | None = None
-) -> GaugeExperiment:
+def full_model_readings(geometry: Geometry, solver: ClosureSolver | None = None, design: ExperimentDesign | None = None) -> GaugeExperiment:
     """Observations (default: the twelve readings) from the full multibody model."""
     solver = solver or ClosureSolver(OrthoglideModel.from_geometry(geometry))
     design = design or paper_design(geometry)

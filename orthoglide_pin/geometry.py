@@ -17,8 +17,9 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Mapping
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 import yaml
 
@@ -81,8 +82,7 @@ class Geometry:
             raise GeometryError(f"r must be non-negative, got r={self.r} m")
         if not self.rho_min < 0.0 < self.rho_max:
             raise GeometryError(
-                f"actuator limits must satisfy rho_min < 0 < rho_max, "
-                f"got rho_min={self.rho_min} m, rho_max={self.rho_max} m"
+                f"actuator limits must satisfy rho_min < 0 < rho_max, got rho_min={self.rho_min} m, rho_max={self.rho_max} m"
             )
         if self.rho_max >= self.L or -self.rho_min >= self.L:
             raise GeometryError("actuator limits must be smaller than L in magnitude")
@@ -101,8 +101,7 @@ class Geometry:
             for i, pair in enumerate(getattr(self, name)):
                 if max(abs(a) for a in pair) > MAX_ERROR_ANGLE:
                     raise GeometryError(
-                        f"{name} of leg {LEGS[i]} exceeds {math.degrees(MAX_ERROR_ANGLE):.0f} deg: "
-                        f"{[math.degrees(a) for a in pair]} deg"
+                        f"{name} of leg {LEGS[i]} exceeds {math.degrees(MAX_ERROR_ANGLE):.0f} deg: {[math.degrees(a) for a in pair]} deg"
                     )
 
     # ---- derived quantities -------------------------------------------------
@@ -130,15 +129,15 @@ class Geometry:
         """True when only the six parameters of the paper differ from nominal."""
         return self == self.nominal_with(drho=self.drho, dL=self.dL)
 
-    def nominal(self) -> "Geometry":
+    def nominal(self) -> Geometry:
         """The nominal geometry: same L, d, r and limits, every deviation zero."""
         return Geometry(L=self.L, d=self.d, r=self.r, rho_min=self.rho_min, rho_max=self.rho_max)
 
-    def nominal_with(self, **changes: Any) -> "Geometry":
+    def nominal_with(self, **changes: Any) -> Geometry:
         """The nominal geometry with some fields replaced (SI values)."""
         return dataclasses.replace(self.nominal(), **changes)
 
-    def replace(self, **changes: Any) -> "Geometry":
+    def replace(self, **changes: Any) -> Geometry:
         """A copy with some fields replaced (SI values)."""
         return dataclasses.replace(self, **changes)
 
@@ -149,7 +148,7 @@ class Geometry:
         value = getattr(self, field)[leg]
         return float(value if comp is None else value[comp])
 
-    def with_parameter(self, name: str, value: float) -> "Geometry":
+    def with_parameter(self, name: str, value: float) -> Geometry:
         """A copy with one named scalar parameter set to ``value`` (SI)."""
         field, leg, comp = _parameter_slot(name)
         current = list(getattr(self, field))

@@ -69,7 +69,6 @@ def scale_to_boundary_units(jacobian_si: np.ndarray, parameters: tuple[str, ...]
 def observability_indices(singular_values: np.ndarray, n_rows: int) -> dict[str, float]:
     """O1..O4 from singular values (descending), see the module docstring."""
     s = np.asarray(singular_values, dtype=float)
-    m = s.size
     smin, smax = float(s[-1]), float(s[0])
     with np.errstate(divide="ignore"):
         geometric = float(np.exp(np.mean(np.log(s)))) if smin > 0 else 0.0

@@ -75,8 +75,7 @@ def require_identifiable(jacobian_si: np.ndarray, names: tuple[str, ...]) -> Non
     if not info.identifiable:
         combos = "; ".join(describe_direction(d, names) for d in info.unidentifiable_directions)
         raise IdentifiabilityError(
-            f"the readings cannot identify {{{', '.join(names)}}}: rank {info.rank} < {len(names)}; "
-            f"unidentifiable combination(s): {combos}"
+            f"the readings cannot identify {{{', '.join(names)}}}: rank {info.rank} < {len(names)}; unidentifiable combination(s): {combos}"
         )
 
 
@@ -168,9 +167,7 @@ def identify_nonlinear(
     def jac(theta: np.ndarray) -> np.ndarray:
         return S @ derivative(_with_parameters(start, names, theta))
 
-    fit = scipy.optimize.least_squares(
-        residual, np.zeros(len(names)), jac=jac, method="lm", xtol=tolerance, ftol=tolerance, gtol=tolerance
-    )
+    fit = scipy.optimize.least_squares(residual, np.zeros(len(names)), jac=jac, method="lm", xtol=tolerance, ftol=tolerance, gtol=tolerance)
     if not fit.success:
         raise OrthoglideError(f"nonlinear identification failed: {fit.message}")
     geometry = _with_parameters(start, names, fit.x)

@@ -49,19 +49,19 @@ class OrthoglideModel:
     frame_ids: dict[str, int] = field(default_factory=dict)
 
     @classmethod
-    def from_geometry(cls, geometry: Geometry = PROTOTYPE) -> "OrthoglideModel":
+    def from_geometry(cls, geometry: Geometry = PROTOTYPE) -> OrthoglideModel:
         """Generate the URDF and sidecar for ``geometry`` in memory and load them."""
         return cls._load(generate_urdf(geometry), yaml.safe_load(generate_sidecar()), geometry)
 
     @classmethod
-    def from_files(cls, urdf_path: str | Path, sidecar_path: str | Path) -> "OrthoglideModel":
+    def from_files(cls, urdf_path: str | Path, sidecar_path: str | Path) -> OrthoglideModel:
         """Load a URDF and its Extended-URDF sidecar YAML."""
         urdf_text = Path(urdf_path).read_text()
         sidecar = yaml.safe_load(Path(sidecar_path).read_text())
         return cls._load(urdf_text, sidecar, None)
 
     @classmethod
-    def _load(cls, urdf_text: str, sidecar: dict, geometry: Geometry | None) -> "OrthoglideModel":
+    def _load(cls, urdf_text: str, sidecar: dict, geometry: Geometry | None) -> OrthoglideModel:
         model = pin.buildModelFromXML(urdf_text)
         visual_model = pin.buildGeomFromUrdfString(model, urdf_text, pin.GeometryType.VISUAL)
         return cls.from_pinocchio(model, visual_model, sidecar, geometry)
@@ -69,7 +69,7 @@ class OrthoglideModel:
     @classmethod
     def from_pinocchio(
         cls, model: pin.Model, visual_model: pin.GeometryModel, sidecar: dict, geometry: Geometry | None = None
-    ) -> "OrthoglideModel":
+    ) -> OrthoglideModel:
         """Wrap any Pinocchio model of 1-DOF joints with loops given as a sidecar mapping.
 
         ``sidecar`` follows the Extended-URDF convention: ``closed_loop`` (frame pairs),

@@ -54,7 +54,7 @@ class PSSModel:
     rho_max: float
 
     @classmethod
-    def from_geometry(cls, geometry: Geometry) -> "PSSModel":
+    def from_geometry(cls, geometry: Geometry) -> PSSModel:
         """The PSS model with the six parameters of ``geometry`` (others ignored)."""
         lengths = tuple(geometry.leg_length(i) for i in range(3))
         return cls(lengths, geometry.drho, geometry.L, geometry.rho_min, geometry.rho_max)  # type: ignore[arg-type]

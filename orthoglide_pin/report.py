@@ -14,16 +14,16 @@ import os
 import shutil
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 
 from .comparison import beyond_assumptions, six_parameter_agreement
 from .covariance import check_sigma, least_squares_covariance, sample_reading_noise
 from .errors import OrthoglideError
-from .gauges import READINGS, full_model_readings, pss_readings
+from .gauges import READINGS, full_model_readings
 from .geometry import ERROR_PARAMETERS, PARAMETERS, SIX_PARAMETERS, Geometry, dump_geometry, from_boundary, parameter_unit, to_boundary
 from .identifiability import analyse, describe_direction, scale_to_boundary_units
 from .identification import identify_linear, identify_nonlinear
@@ -107,7 +107,10 @@ class _Doc:
                 out.extend("<tr>" + "".join(f"<td>{html.escape(_cell(c))}</td>" for c in row) + "</tr>" for row in b[2])
                 out.append("</table>")
             elif b[0] == "img":
-                out.append(f"<figure><img src='{html.escape(b[1])}' alt='{html.escape(b[2])}'><figcaption>{html.escape(b[2])}</figcaption></figure>")
+                out.append(
+                    f"<figure><img src='{html.escape(b[1])}' alt='{html.escape(b[2])}'>"
+                    f"<figcaption>{html.escape(b[2])}</figcaption></figure>"
+                )
             elif b[0] == "code":
                 out.append(f"<pre>{html.escape(b[1])}</pre>")
         out.append("</body></html>")
@@ -216,17 +219,48 @@ def _build(folder: Path, geometry: Geometry, sigma_mm: float, settings: ReportSe
             p_pss = pss.direct_kinematics(sol.rho)
             diff = float(np.linalg.norm(sol.tcp - p_pss)) * 1e3
             # positions to 1e-6 mm in the table (the JSON keeps every digit)
-            rows.append([sol.name, *_mm(sol.rho), *(round(v, 6) + 0.0 for v in _mm(sol.tcp)), diff, sol.closure.residual_m * 1e3, sol.closure.iterations])
+            rows.append(
+                [
+                    sol.name,
+                    *_mm(sol.rho),
+                    *(round(v, 6) + 0.0 for v in _mm(sol.tcp)),
+                    diff,
+                    sol.closure.residual_m * 1e3,
+                    sol.closure.iterations,
+                ]
+            )
             records.append(
-                {"name": sol.name, "rho_mm": _mm(sol.rho), "tcp_mm": _mm(sol.tcp), "tcp_pss_mm": _mm(p_pss), "tcp_difference_mm": diff,
-                 "closure_residual_mm": sol.closure.residual_m * 1e3, "exact_closure": sol.closure.exact, "iterations": sol.closure.iterations}
+                {
+                    "name": sol.name,
+                    "rho_mm": _mm(sol.rho),
+                    "tcp_mm": _mm(sol.tcp),
+                    "tcp_pss_mm": _mm(p_pss),
+                    "tcp_difference_mm": diff,
+                    "closure_residual_mm": sol.closure.residual_m * 1e3,
+                    "exact_closure": sol.closure.exact,
+                    "iterations": sol.closure.iterations,
+                }
             )
         return rows, records
 
     rows, data["postures"] = progress.step("postures", postures)
     doc.h(2, "2. The seven postures: full model and PSS model")
     doc.p("Actuator values commanded by the nominal geometry (what the control software sends); loops solved with this geometry.")
-    doc.table(["posture", "rho_x [mm]", "rho_y [mm]", "rho_z [mm]", "tcp_x [mm]", "tcp_y [mm]", "tcp_z [mm]", "full-PSS distance [mm]", "closure residual [mm]", "iterations"], rows)
+    doc.table(
+        [
+            "posture",
+            "rho_x [mm]",
+            "rho_y [mm]",
+            "rho_z [mm]",
+            "tcp_x [mm]",
+            "tcp_y [mm]",
+            "tcp_z [mm]",
+            "full-PSS distance [mm]",
+            "closure residual [mm]",
+            "iterations",
+        ],
+        rows,
+    )
 
     # 3. model validation
     def validation():
@@ -247,9 +281,26 @@ def _build(folder: Path, geometry: Geometry, sigma_mm: float, settings: ReportSe
     )
     doc.p("One error parameter beyond the paper's assumptions at a time (full model minus PSS prediction), at 0.1 mm or 0.1 deg:")
     doc.table(
-        ["parameter", "magnitude", "max TCP difference [mm]", "platform orientation [mrad]", "closure residual [mm]", "max reading change [mm]"],
-        [[r["parameter"], f"{r['magnitude']:g} {r['unit']}", r["max_tcp_difference_mm"], r["max_orientation_error_mrad"], r["closure_residual_mm"], r["max_reading_change_mm"]]
-         for r in data["beyond_assumptions"] if r["magnitude"] == 0.1],
+        [
+            "parameter",
+            "magnitude",
+            "max TCP difference [mm]",
+            "platform orientation [mrad]",
+            "closure residual [mm]",
+            "max reading change [mm]",
+        ],
+        [
+            [
+                r["parameter"],
+                f"{r['magnitude']:g} {r['unit']}",
+                r["max_tcp_difference_mm"],
+                r["max_orientation_error_mrad"],
+                r["closure_residual_mm"],
+                r["max_reading_change_mm"],
+            ]
+            for r in data["beyond_assumptions"]
+            if r["magnitude"] == 0.1
+        ],
     )
 
     def workspace_maps():
@@ -263,7 +314,7 @@ def _build(folder: Path, geometry: Geometry, sigma_mm: float, settings: ReportSe
         from .postures import tcp_position
 
         nominal = PSSModel.from_geometry(geometry.nominal())
-        for title, g in ((f"six parameters of this geometry", geometry), (f"with {tilt} + 0.1 deg", tilted)):
+        for title, g in (("six parameters of this geometry", geometry), (f"with {tilt} + 0.1 deg", tilted)):
             solver = ClosureSolver(OrthoglideModel.from_geometry(g))
             dat = solver.omodel.model.createData()
             pss = PSSModel.from_geometry(geometry)
@@ -295,7 +346,9 @@ def _build(folder: Path, geometry: Geometry, sigma_mm: float, settings: ReportSe
     plots.sensitivity_heatmap(J_all_b, READINGS, names_all, [parameter_unit(n) for n in names_all], folder / "sensitivity.png")
     eq11 = analytic_jacobian(geometry)
     data["sensitivity"] = {
-        "readings": list(READINGS), "parameters": list(names_all), "units": [parameter_unit(n) for n in names_all],
+        "readings": list(READINGS),
+        "parameters": list(names_all),
+        "units": [parameter_unit(n) for n in names_all],
         "jacobian_mm_per_unit": J_all_b.tolist(),
         "max_difference_six_vs_eq11": float(np.max(np.abs(J_all[:, :6] - eq11))),
     }
@@ -306,7 +359,13 @@ def _build(folder: Path, geometry: Geometry, sigma_mm: float, settings: ReportSe
         f"{data['sensitivity']['max_difference_six_vs_eq11']:.2g} (eq. 11 is the linearisation at the nominal geometry)."
     )
     doc.img("sensitivity.png", "Sensitivity of the twelve readings to every geometric parameter [mm per mm or per deg]")
-    sets = {"all (six)": "all", "rho": "rho", "L": "L", "six + actuator tilts": SIX_PARAMETERS + tuple(n for n in ERROR_PARAMETERS if n.startswith("axis_tilt")), "extended (30)": "extended"}
+    sets = {
+        "all (six)": "all",
+        "rho": "rho",
+        "L": "L",
+        "six + actuator tilts": SIX_PARAMETERS + tuple(n for n in ERROR_PARAMETERS if n.startswith("axis_tilt")),
+        "extended (30)": "extended",
+    }
     rows, svs, ident = [], {}, {}
     for label, spec in sets.items():
         names = resolve_parameters(spec)
@@ -315,24 +374,45 @@ def _build(folder: Path, geometry: Geometry, sigma_mm: float, settings: ReportSe
         svs[label] = info.singular_values
         std = np.sqrt(np.diag(least_squares_covariance(info.jacobian, sigma_mm))) if info.identifiable else None
         ident[label] = {
-            "parameters": list(names), "rank": info.rank, "singular_values": info.singular_values.tolist(),
+            "parameters": list(names),
+            "rank": info.rank,
+            "singular_values": info.singular_values.tolist(),
             "condition_number": info.condition_number if info.identifiable else None,
             "base_parameters": list(info.base_parameters),
             "unidentifiable_directions": [describe_direction(v, names) for v in info.unidentifiable_directions],
             "observability": info.observability,
             "std": None if std is None else dict(zip(names, std.tolist())),
         }
-        rows.append([label, len(names), info.rank, info.condition_number if info.identifiable else float("inf"),
-                     float(info.singular_values[-1]), "-" if std is None else f"{std.max():.3g}"])
+        rows.append(
+            [
+                label,
+                len(names),
+                info.rank,
+                info.condition_number if info.identifiable else float("inf"),
+                float(info.singular_values[-1]),
+                "-" if std is None else f"{std.max():.3g}",
+            ]
+        )
     data["identifiability"] = ident
     plots.singular_values(svs, folder / "singular_values.png")
-    doc.table(["parameter set", "parameters", "rank", "condition number (mm/mm, mm/deg)", "smallest singular value", f"largest std for sigma {sigma_mm:g} mm [mm or deg]"], rows)
+    doc.table(
+        [
+            "parameter set",
+            "parameters",
+            "rank",
+            "condition number (mm/mm, mm/deg)",
+            "smallest singular value",
+            f"largest std for sigma {sigma_mm:g} mm [mm or deg]",
+        ],
+        rows,
+    )
     doc.img("singular_values.png", "Singular values of the reading Jacobian per parameter set")
     six_std = ident["all (six)"]["std"]
     if six_std:
         doc.p(
             "Six parameters, std of each estimate for sigma = "
-            f"{sigma_mm:g} mm: " + ", ".join(f"{k} {v:.3g} mm" for k, v in six_std.items())
+            f"{sigma_mm:g} mm: "
+            + ", ".join(f"{k} {v:.3g} mm" for k, v in six_std.items())
             + ". The poorly observed directions are the sums drho_i + dL_i; the differences drho_i - dL_i are well determined."
         )
 
@@ -370,18 +450,48 @@ def _build(folder: Path, geometry: Geometry, sigma_mm: float, settings: ReportSe
 
     fits, lin1 = progress.step("identification of the paper's experiments", paper)
     doc.h(2, "6. Identification from the paper's measured data")
-    doc.p("Experiments 2 and 3: the twelve readings of Table 2; experiment 1: the six differences of Table 1 (they cannot identify all six: drho + dL of all legs is invisible in them), fitted with {drho}. Linear: pseudoinverse of eq. (11); nonlinear: least-squares fit of the full model.")
+    doc.p(
+        "Experiments 2 and 3: the twelve readings of Table 2; experiment 1: the six differences of Table 1 (they cannot "
+        "identify all six: drho + dL of all legs is invisible in them), fitted with {drho}. Linear: pseudoinverse of "
+        "eq. (11); nonlinear: least-squares fit of the full model."
+    )
     rows, records = [], {}
     for key, (lin, non) in fits.items():
         e, spec = key.split(":")
         for method, r in (("linear", lin), ("nonlinear", non)):
             values = {n: v * 1e3 for n, v in r.parameters.items()}
-            rows.append([f"exp. {e}", "{" + spec + "}", method, " ".join(f"{v:+.2f}" for v in values.values()), r.rms_before * 1e3, r.rms_after * 1e3])
-            records[f"{key}:{method}"] = {"parameters_mm": values, "residual_rms_mm_before": r.rms_before * 1e3, "residual_rms_mm_after": r.rms_after * 1e3,
-                                          "residuals_mm": dict(zip(READINGS, _mm(r.residuals_after)))}
-    rows.append(["exp. 1", "{rho}", "linear", " ".join(f"{v * 1e3:+.2f}" for v in lin1.parameters.values()), lin1.rms_before * 1e3, lin1.rms_after * 1e3])
-    records["1:rho:linear"] = {"parameters_mm": {n: v * 1e3 for n, v in lin1.parameters.items()}, "residual_rms_mm_before": lin1.rms_before * 1e3,
-                               "residual_rms_mm_after": lin1.rms_after * 1e3, "residuals_mm": dict(zip(DIFFERENCES, _mm(lin1.residuals_after)))}
+            rows.append(
+                [
+                    f"exp. {e}",
+                    "{" + spec + "}",
+                    method,
+                    " ".join(f"{v:+.2f}" for v in values.values()),
+                    r.rms_before * 1e3,
+                    r.rms_after * 1e3,
+                ]
+            )
+            records[f"{key}:{method}"] = {
+                "parameters_mm": values,
+                "residual_rms_mm_before": r.rms_before * 1e3,
+                "residual_rms_mm_after": r.rms_after * 1e3,
+                "residuals_mm": dict(zip(READINGS, _mm(r.residuals_after))),
+            }
+    rows.append(
+        [
+            "exp. 1",
+            "{rho}",
+            "linear",
+            " ".join(f"{v * 1e3:+.2f}" for v in lin1.parameters.values()),
+            lin1.rms_before * 1e3,
+            lin1.rms_after * 1e3,
+        ]
+    )
+    records["1:rho:linear"] = {
+        "parameters_mm": {n: v * 1e3 for n, v in lin1.parameters.items()},
+        "residual_rms_mm_before": lin1.rms_before * 1e3,
+        "residual_rms_mm_after": lin1.rms_after * 1e3,
+        "residuals_mm": dict(zip(DIFFERENCES, _mm(lin1.residuals_after))),
+    }
     data["paper_identification"] = records
     doc.table(["data", "set", "method", "estimates [mm] (in set order)", "rms before [mm]", "rms after [mm]"], rows)
 
@@ -407,16 +517,24 @@ def _build(folder: Path, geometry: Geometry, sigma_mm: float, settings: ReportSe
     plots.monte_carlo_histograms(all_errors, predicted, labels, folder / "monte_carlo.png")
     sample_std = all_errors.std(axis=0, ddof=1)
     n = settings.monte_carlo_trials
-    data["monte_carlo"] = {"trials": n, "labels": labels, "sample_std_mm": sample_std.tolist(), "predicted_std_mm": predicted.tolist(),
-                           "mean_error_mm": all_errors.mean(axis=0).tolist(), "relative_standard_error": 1 / math.sqrt(2 * (n - 1))}
+    data["monte_carlo"] = {
+        "trials": n,
+        "labels": labels,
+        "sample_std_mm": sample_std.tolist(),
+        "predicted_std_mm": predicted.tolist(),
+        "mean_error_mm": all_errors.mean(axis=0).tolist(),
+        "relative_standard_error": 1 / math.sqrt(2 * (n - 1)),
+    }
     doc.h(2, "7. Monte Carlo check of the covariance")
     doc.p(
         f"{n} simulated experiments: readings of the full model of a random machine (six parameters in +-1 mm) plus gauge noise "
         f"(sigma = {sigma_mm:g} mm on every raw reading), identified by the nonlinear fit. The sample std of a normal sample has a "
         f"relative standard error of {100 / math.sqrt(2 * (n - 1)):.1f} %."
     )
-    doc.table(["estimate", "sample std [mm]", "eq. (12) std [mm]", "ratio", "mean error [mm]"],
-              [[lab, float(s), float(p), float(s / p), float(m)] for lab, s, p, m in zip(labels, sample_std, predicted, all_errors.mean(axis=0))])
+    doc.table(
+        ["estimate", "sample std [mm]", "eq. (12) std [mm]", "ratio", "mean error [mm]"],
+        [[lab, float(s), float(p), float(s / p), float(m)] for lab, s, p, m in zip(labels, sample_std, predicted, all_errors.mean(axis=0))],
+    )
     doc.img("monte_carlo.png", "Monte Carlo estimate errors against the normal law of eq. (12)")
 
     # 8. paper's printed figures
@@ -429,23 +547,52 @@ def _build(folder: Path, geometry: Geometry, sigma_mm: float, settings: ReportSe
     rows = []
     for name in ("all", "rho", "L"):
         s = t23[2]["sets"][name]
-        rows.append([f"Table 3 {{{name}}}", " ".join(f"{v:+.2f}" for v in s["printed_estimate"]), " ".join(f"{v:+.2f}" for v in s["estimate"]),
-                     f"{max(abs(a - b) for a, b in zip(s['estimate'], s['printed_estimate'])):.2f}"])
-        rows.append([f"Table 2 exp. 2 average {{{name}}}", f"{s['printed_average']:.2f}", f"{s['rms_after']:.3f}", f"{abs(s['rms_after'] - s['printed_average']):.3f}"])
+        rows.append(
+            [
+                f"Table 3 {{{name}}}",
+                " ".join(f"{v:+.2f}" for v in s["printed_estimate"]),
+                " ".join(f"{v:+.2f}" for v in s["estimate"]),
+                f"{max(abs(a - b) for a, b in zip(s['estimate'], s['printed_estimate'])):.2f}",
+            ]
+        )
+        rows.append(
+            [
+                f"Table 2 exp. 2 average {{{name}}}",
+                f"{s['printed_average']:.2f}",
+                f"{s['rms_after']:.3f}",
+                f"{abs(s['rms_after'] - s['printed_average']):.3f}",
+            ]
+        )
     for e in (1, 2, 3):
         t = t1[e]
-        rows.append([f"Table 1 exp. {e} rms expected", f"{t['printed_rms_expected']:.2f}", f"{t['rms_expected']:.3f}", f"{abs(t['rms_expected'] - t['printed_rms_expected']):.3f}"])
+        rows.append(
+            [
+                f"Table 1 exp. {e} rms expected",
+                f"{t['printed_rms_expected']:.2f}",
+                f"{t['rms_expected']:.3f}",
+                f"{abs(t['rms_expected'] - t['printed_rms_expected']):.3f}",
+            ]
+        )
     rows.append(["section 3.4: alpha_1, alpha_2 [deg]", "11.0, -18.7", f"{s34['alpha_1_deg']:.2f}, {s34['alpha_2_deg']:.2f}", "-"])
-    rows.append([f"section 3.4: std for sigma {s34['sigma_mm']} mm", f"{s34['printed_std_mm']}", f"{s34['rms_std_mm']:.3f}", f"printed value needs sigma = {s34['sigma_giving_printed_std_mm']:.4f} mm"])
+    rows.append(
+        [
+            f"section 3.4: std for sigma {s34['sigma_mm']} mm",
+            f"{s34['printed_std_mm']}",
+            f"{s34['rms_std_mm']:.3f}",
+            f"printed value needs sigma = {s34['sigma_giving_printed_std_mm']:.4f} mm",
+        ]
+    )
     doc.table(["figure", "printed", "computed", "difference"], rows)
     doc.p(
-        "Table 2's expected-improvement columns are the fitted readings J theta (four entries carry a sign typo); the full-set estimates of "
+        "Table 2's expected-improvement columns are the fitted readings J theta (four entries carry a sign typo); "
+        "the full-set estimates of "
         "Table 3 are ill-conditioned (the rounding of the readings to 0.01 mm allows 0.49 mm); Tables 1 and 2 disagree for experiment 3. "
         "The full list is in the package's docs/paper-notes.md."
     )
 
     # 9. viewer
     if settings.viewer:
+
         def page():
             from .viewer import MeshcatServer, build_scene, static_page
 
@@ -455,7 +602,10 @@ def _build(folder: Path, geometry: Geometry, sigma_mm: float, settings: ReportSe
 
         progress.step("meshcat page of the postures", page)
         doc.h(2, "9. The postures in 3D")
-        doc.p("[postures.html](postures.html): the mechanism animated through Zero -> XMax -> XMin -> Zero -> YMax -> ... (meshcat, no server needed).")
+        doc.p(
+            "[postures.html](postures.html): the mechanism animated through Zero -> XMax -> XMin -> Zero -> YMax -> ... "
+            "(meshcat, no server needed)."
+        )
 
     (folder / "report.json").write_text(json.dumps(data, indent=1, allow_nan=False, default=_json_default), encoding="utf-8")
     (folder / "report.md").write_text(doc.markdown(), encoding="utf-8")

@@ -89,8 +89,7 @@ def resolve_parameters(spec: str | list[str] | tuple[str, ...]) -> tuple[str, ..
     unknown = [n for n in names if n not in PARAMETERS]
     if unknown or not names:
         raise GeometryError(
-            f"unknown parameter(s) {', '.join(unknown) or '(none given)'}; "
-            f"use all, rho, L, extended or names from: {', '.join(PARAMETERS)}"
+            f"unknown parameter(s) {', '.join(unknown) or '(none given)'}; use all, rho, L, extended or names from: {', '.join(PARAMETERS)}"
         )
     if len(set(names)) != len(names):
         raise GeometryError(f"parameter listed twice in {', '.join(names)}")
@@ -107,9 +106,7 @@ class ReadingSensitivity:
     def __init__(self, geometry: Geometry) -> None:
         self.geometry = geometry
         self.solver = ClosureSolver(OrthoglideModel.from_geometry(geometry))
-        sens = OrthoglideModel._load(
-            generate_urdf(geometry, sensitivity=True), yaml.safe_load(generate_sidecar()), geometry
-        )
+        sens = OrthoglideModel._load(generate_urdf(geometry, sensitivity=True), yaml.safe_load(generate_sidecar()), geometry)
         self.sens = sens
         self.sens_evaluator = ClosureSolver(sens)
         names = list(sens.model.names)

@@ -141,7 +141,7 @@ def _cylinder(radius: float, length: float, xyz, R, material: str) -> str:
 
 
 def _joint(name: str, kind: str, parent: str, child: str, xyz=(0.0, 0.0, 0.0), R=None, axis=None, limits=None) -> str:
-    body = f"{_origin(xyz, R)}<parent link=\"{parent}\"/><child link=\"{child}\"/>"
+    body = f'{_origin(xyz, R)}<parent link="{parent}"/><child link="{child}"/>'
     if axis is not None:
         body += f'<axis xyz="{_vec(axis)}"/>'
     if limits is not None:
@@ -259,8 +259,13 @@ def generate_urdf(geometry: Geometry = PROTOTYPE, sensitivity: bool = False) -> 
                 w.add(_joint(vname, vkind, parent, f"{vname}_link", axis=vaxis, limits=(-1.0, 1.0)))
                 parent = f"{vname}_link"
             w.joint(
-                f"{leg}_actuator", "prismatic", parent, f"{leg}_carriage", stroke_zero * x_hat,
-                virtuals=((f"{v}drho", "prismatic", x_hat),), **actuator,
+                f"{leg}_actuator",
+                "prismatic",
+                parent,
+                f"{leg}_carriage",
+                stroke_zero * x_hat,
+                virtuals=((f"{v}drho", "prismatic", x_hat),),
+                **actuator,
             )
         else:
             w.joint(f"{leg}_actuator", "prismatic", "world", f"{leg}_carriage", axis_point + R_axis[:, 0] * stroke_zero, R_axis, **actuator)
@@ -269,23 +274,48 @@ def generate_urdf(geometry: Geometry = PROTOTYPE, sensitivity: bool = False) -> 
         bar_visual = lambda length: _cylinder(BAR_RADIUS, length, (-0.5 * length, 0, 0), _ALONG_X, "steel")  # noqa: E731
         w.add(_link(f"{leg}_bar1", bar_visual(l1), 0.1))
         w.joint(
-            f"{leg}_pa1", "revolute", f"{leg}_proximal", f"{leg}_bar1", (0, 0, 0.5 * d1), axis=(0, 1, 0), limits=(-1.5, 1.5),
+            f"{leg}_pa1",
+            "revolute",
+            f"{leg}_proximal",
+            f"{leg}_bar1",
+            (0, 0, 0.5 * d1),
+            axis=(0, 1, 0),
+            limits=(-1.5, 1.5),
             virtuals=((f"{v}pa1_z", "prismatic", z_hat),),
         )
         w.add(_link(f"{leg}_distal", _box((SHORT_SIDE_THICKNESS, SHORT_SIDE_THICKNESS, d2), (0, 0, -0.5 * d2), material="grey"), 0.2))
         w.joint(
-            f"{leg}_pa2", "revolute", f"{leg}_bar1", f"{leg}_distal", (-l1, 0, 0), axis=(0, 1, 0), limits=(-1.5, 1.5),
+            f"{leg}_pa2",
+            "revolute",
+            f"{leg}_bar1",
+            f"{leg}_distal",
+            (-l1, 0, 0),
+            axis=(0, 1, 0),
+            limits=(-1.5, 1.5),
             virtuals=((f"{v}bar1", "prismatic", -x_hat),),
         )
         w.add(_link(f"{leg}_bar2", bar_visual(l2), 0.1))
         w.joint(
-            f"{leg}_pa3", "revolute", f"{leg}_proximal", f"{leg}_bar2", (0, 0, -0.5 * d1), axis=(0, 1, 0), limits=(-1.5, 1.5),
+            f"{leg}_pa3",
+            "revolute",
+            f"{leg}_proximal",
+            f"{leg}_bar2",
+            (0, 0, -0.5 * d1),
+            axis=(0, 1, 0),
+            limits=(-1.5, 1.5),
             virtuals=((f"{v}pa3_z", "prismatic", z_hat),),
         )
         w.add(_link(f"{leg}_platform_side", mass=0.05))
         # Revolute tilt T = Ry(t_a) Rx(t_x): d T / d t_x = T [x]x, d T / d t_a = [y]x T.
         c_link = w.joint(
-            f"{leg}_platform_revolute", "revolute", f"{leg}_distal", f"{leg}_platform_side", (0, 0, -0.5 * d2), T, (0, 0, 1), (-1.5, 1.5),
+            f"{leg}_platform_revolute",
+            "revolute",
+            f"{leg}_distal",
+            f"{leg}_platform_side",
+            (0, 0, -0.5 * d2),
+            T,
+            (0, 0, 1),
+            (-1.5, 1.5),
             virtuals=(
                 (f"{v}platform_z", "prismatic", T.T @ z_hat),
                 (f"{v}rtilt_x", "revolute", x_hat),

@@ -138,9 +138,7 @@ def _animate(vis, viz: MeshcatVisualizer, solver: ClosureSolver, geometry: Geome
     return anim
 
 
-def check_scene_arguments(
-    geometry: Geometry, posture: str | None, animate: bool, parameter: str | None, exaggerate: float
-) -> None:
+def check_scene_arguments(geometry: Geometry, posture: str | None, animate: bool, parameter: str | None, exaggerate: float) -> None:
     """Raise :class:`OrthoglideError` for arguments :func:`build_scene` would refuse."""
     if not animate and posture not in POSTURES:
         raise OrthoglideError(f"unknown posture {posture!r}; known: {', '.join(POSTURES)}")
@@ -205,7 +203,7 @@ def build_scene(
     viz.display(q)
 
     # Actuator axes (the actual ones: tilts and offsets included), and the TCP.
-    for i, leg in enumerate("xyz"):
+    for leg in "xyz":
         start = frame_position(omodel, data, np.zeros(omodel.model.nq), f"{leg}_B")
         direction = data.oMi[omodel.model.getJointId(f"{leg}_actuator")].rotation[:, 0]
         scene.put(
@@ -296,7 +294,7 @@ class MeshcatServer:
                 proc.kill()
                 proc.wait(timeout=10)
 
-    def __enter__(self) -> "MeshcatServer":
+    def __enter__(self) -> MeshcatServer:
         return self
 
     def __exit__(self, *exc) -> None:

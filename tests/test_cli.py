@@ -2,9 +2,9 @@ import json
 
 import pytest
 
+from orthoglide_pin import PROTOTYPE
 from orthoglide_pin.cli import main
 from orthoglide_pin.urdf import generate_urdf
-from orthoglide_pin import PROTOTYPE
 
 
 def run(capsys, *argv):

@@ -23,8 +23,12 @@ def test_compare_json(capsys):
     assert data["six_parameters"]["max_tcp_difference_mm"] < 1e-9
     rows = data["beyond_assumptions"]
     assert [(r["parameter"], r["magnitude"], r["unit"]) for r in rows] == [
-        ("axis_tilt_x_a", 0.05, "deg"), ("axis_tilt_x_a", 0.1, "deg"), ("axis_tilt_x_a", 0.5, "deg"),
-        ("bar_diff_y", 0.05, "mm"), ("bar_diff_y", 0.1, "mm"), ("bar_diff_y", 0.5, "mm"),
+        ("axis_tilt_x_a", 0.05, "deg"),
+        ("axis_tilt_x_a", 0.1, "deg"),
+        ("axis_tilt_x_a", 0.5, "deg"),
+        ("bar_diff_y", 0.05, "mm"),
+        ("bar_diff_y", 0.1, "mm"),
+        ("bar_diff_y", 0.5, "mm"),
     ]
     for r in rows:
         assert set(r) >= {"max_tcp_difference_mm", "max_orientation_error_mrad", "closure_residual_mm", "max_reading_change_mm"}

@@ -1,3 +1,4 @@
+import dataclasses
 import math
 
 import numpy as np
@@ -109,5 +110,5 @@ def test_named_parameters_cover_every_field_once():
 
 
 def test_geometry_is_frozen():
-    with pytest.raises(Exception):
+    with pytest.raises(dataclasses.FrozenInstanceError):
         PROTOTYPE.L = 1.0  # type: ignore[misc]

@@ -67,8 +67,8 @@ def test_jacobians_match_finite_differences(rng):
         pss = model(drho, dL)
         p = pss.direct_kinematics(rho)
         J_rho, J_L = pss.jacobians(p, rho)
-        fd_rho = finite_difference(lambda x: model(x, dL).direct_kinematics(rho), drho, 1e-6)
-        fd_L = finite_difference(lambda x: model(drho, x).direct_kinematics(rho), dL, 1e-6)
+        fd_rho = finite_difference(lambda x, dL=dL, rho=rho: model(x, dL).direct_kinematics(rho), drho, 1e-6)
+        fd_L = finite_difference(lambda x, drho=drho, rho=rho: model(drho, x).direct_kinematics(rho), dL, 1e-6)
         np.testing.assert_allclose(J_rho, fd_rho, atol=1e-8)
         np.testing.assert_allclose(J_L, fd_L, atol=1e-8)
 

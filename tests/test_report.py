@@ -9,8 +9,14 @@ from orthoglide_pin.errors import OrthoglideError
 from orthoglide_pin.report import QUICK, write_report
 
 FILES = {
-    "report.md", "report.html", "report.json", "sensitivity.png", "singular_values.png",
-    "std_vs_sigma.png", "workspace_difference.png", "monte_carlo.png",
+    "report.md",
+    "report.html",
+    "report.json",
+    "sensitivity.png",
+    "singular_values.png",
+    "std_vs_sigma.png",
+    "workspace_difference.png",
+    "monte_carlo.png",
 }
 
 
@@ -23,8 +29,16 @@ def test_quick_report_writes_every_file(tmp_path, capsys):
     assert data["identifiability"]["all (six)"]["rank"] == 6
     assert len(data["beyond_assumptions"]) == 24 * 3
     md = (out / "report.md").read_text()
-    for section in ("1. Geometry", "2. The seven postures", "3. Model validation", "4. Sensitivity", "5. Precision",
-                    "6. Identification", "7. Monte Carlo", "8. The paper's printed figures"):
+    for section in (
+        "1. Geometry",
+        "2. The seven postures",
+        "3. Model validation",
+        "4. Sensitivity",
+        "5. Precision",
+        "6. Identification",
+        "7. Monte Carlo",
+        "8. The paper's printed figures",
+    ):
         assert section in md
     assert "<table>" in (out / "report.html").read_text()
     err = capsys.readouterr().err

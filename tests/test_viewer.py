@@ -110,7 +110,9 @@ def test_animation_is_baked_into_the_static_page(server):
 def test_bad_scene_arguments():
     for kwargs in ({"posture": "WMax"}, {"parameter": "drho_w"}, {"parameter": "drho_x", "exaggerate": 0.0}):
         with pytest.raises(OrthoglideError):
-            viewer.check_scene_arguments(PROTOTYPE, kwargs.get("posture", "Zero"), False, kwargs.get("parameter"), kwargs.get("exaggerate", 1.0))
+            viewer.check_scene_arguments(
+                PROTOTYPE, kwargs.get("posture", "Zero"), False, kwargs.get("parameter"), kwargs.get("exaggerate", 1.0)
+            )
 
 
 def test_server_shuts_down():
@@ -153,12 +155,24 @@ def test_static_page_renders_the_mechanism_in_a_real_headless_browser(tmp_path):
     shot = tmp_path / "xmax.png"
     subprocess.run(
         [
-            browser, "--headless", "--no-sandbox", "--enable-unsafe-swiftshader", "--use-angle=swiftshader",
-            "--disable-background-networking", "--disable-component-update", "--disable-sync", "--no-first-run",
-            f"--user-data-dir={tmp_path / 'profile'}", "--window-size=1000,800", "--virtual-time-budget=10000",
-            f"--screenshot={shot}", page.as_uri(),
+            browser,
+            "--headless",
+            "--no-sandbox",
+            "--enable-unsafe-swiftshader",
+            "--use-angle=swiftshader",
+            "--disable-background-networking",
+            "--disable-component-update",
+            "--disable-sync",
+            "--no-first-run",
+            f"--user-data-dir={tmp_path / 'profile'}",
+            "--window-size=1000,800",
+            "--virtual-time-budget=10000",
+            f"--screenshot={shot}",
+            page.as_uri(),
         ],
-        check=True, capture_output=True, timeout=180,
+        check=True,
+        capture_output=True,
+        timeout=180,
     )
     print(f"screenshot of the XMax posture: {shot}")
     image = (matplotlib.image.imread(shot)[..., :3] * 255).astype(int)
