@@ -50,6 +50,13 @@ def get_argument_parser() -> argparse.ArgumentParser:
     simulate.add_argument("--seed", type=int, default=0, help="seed of the noise (default 0)")
     simulate.add_argument("--out", required=True, metavar="FILE.csv", help="readings file to write (reading,value_mm)")
     simulate.add_argument("--force", action="store_true", help="overwrite an existing file")
+    simulate.add_argument(
+        "--bar-radius",
+        type=float,
+        default=None,
+        metavar="MM",
+        help="gauges touch bar 1 of this radius [mm] (default: the midline)",
+    )
     simulate.add_argument("--json", action="store_true", help="print one JSON object (lengths in mm)")
     simulate.set_defaults(handler=_cmd_simulate)
 
@@ -208,12 +215,19 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     geometry = _geometry(args)
     experiment = full_model_readings(geometry)
     readings = experiment.readings.copy()
+    if args.bar_radius is not None:
+        from .gauges import bar_surface_readings
+
+        if not (np.isfinite(args.bar_radius) and args.bar_radius > 0):
+            raise OrthoglideError(f"--bar-radius must be positive, got {args.bar_radius}")
+        readings = bar_surface_readings(geometry, args.bar_radius * 1e-3)
     if args.sigma is not None:
         check_sigma(args.sigma)
         readings += sample_reading_noise(np.random.default_rng(args.seed), args.sigma * 1e-3, 1)[0]
     comment = (
         f"simulated by orthoglide simulate (full model; geometry: {args.geometry or 'built-in prototype'}; "
-        f"sigma: {args.sigma if args.sigma is not None else 'none'} mm; seed: {args.seed})"
+        f"sigma: {args.sigma if args.sigma is not None else 'none'} mm; seed: {args.seed}; "
+        f"gauges on {'the midline' if args.bar_radius is None else f'bar 1, radius {args.bar_radius:g} mm'})"
     )
     write_readings(args.out, readings, comment=comment, force=args.force)
     if args.json:

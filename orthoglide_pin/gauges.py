@@ -321,3 +321,57 @@ def pss_readings_jacobian(geometry: Geometry, design: ExperimentDesign | None = 
     """d(observations)/d(drho_x..z, dL_x..z) of the PSS model at ``geometry``."""
     design = design or paper_design(geometry)
     return observations_jacobian_from_midlines(design, pss_midlines(geometry, design, with_jacobian=True))
+
+
+def bar_contact(gauge_point: np.ndarray, direction: np.ndarray, bar_point: np.ndarray, bar_axis: np.ndarray, radius: float) -> float:
+    """Where a gauge's tip, moving along ``gauge_point + t * direction`` from large ``t``,
+    first touches a cylinder of ``radius`` about the line ``bar_point + s * bar_axis``.
+
+    Returns the largest ``t`` at which the tip's distance to the bar axis is ``radius``
+    (a quadratic in ``t``). Units: those of the inputs (m).
+    """
+    u = bar_axis / np.linalg.norm(bar_axis)
+    e = direction / np.linalg.norm(direction)
+    w = gauge_point - bar_point
+    eu, wu = float(e @ u), float(w @ u)
+    a = 1.0 - eu * eu
+    b = 2.0 * (float(w @ e) - wu * eu)
+    c = float(w @ w) - wu * wu - radius * radius
+    disc = b * b - 4.0 * a * c
+    if a <= 0.0 or disc < 0.0:
+        raise ValueError("the gauge's line misses the bar")
+    return (-b + disc**0.5) / (2.0 * a)
+
+
+def bar_surface_readings(geometry: Geometry, radius: float, solver: ClosureSolver | None = None) -> np.ndarray:
+    """The twelve readings of gauges that touch the surface of bar 1 (radius ``radius``, m).
+
+    A physical gauge touches a bar, not the midline: here each gauge's line passes
+    through the axis of bar 1 at its middle at the Zero posture, along the measuring
+    direction, and its (point) tip comes from the positive side. The reading is the
+    tip's travel at the Max/Min posture relative to Zero (m), in :data:`READINGS` order.
+    It differs from the midline reading mostly by ``-s^2 / 2R``, ``s`` the bar's sideways
+    displacement (the other gauge's reading): the tip touches the round bar off-centre.
+    """
+    solver = solver or ClosureSolver(OrthoglideModel.from_geometry(geometry))
+    omodel = solver.omodel
+    data = omodel.model.createData()
+    nominal = PSSModel.from_geometry(geometry.nominal())
+    bars = {}
+    for key in paper_design(geometry).postures:
+        q = solver.solve(nominal.inverse_kinematics(posture_tcp(key))).q
+        pin_frames = {}
+        for i, leg in enumerate("xyz"):
+            position = frame_position(omodel, data, q, f"{leg}_bar1_mid")
+            axis = data.oMf[omodel.frame_id(f"{leg}_bar1_mid")].rotation[:, 0].copy()
+            pin_frames[i] = (position, axis)
+        bars[key] = pin_frames
+    out = []
+    for name in READINGS:
+        leg, direction = reading_axes(name)
+        e = np.eye(3)[direction]
+        gauge, axis0 = bars[(0, 0.0)][leg]
+        stroke = geometry.rho_max if name.endswith("+") else geometry.rho_min
+        point, axis = bars[posture_key(leg, stroke)][leg]
+        out.append(bar_contact(gauge, e, point, axis, radius) - bar_contact(gauge, e, gauge, axis0, radius))
+    return np.array(out)

@@ -125,3 +125,17 @@ def test_calibrate_refuses_a_malformed_file(capsys, tmp_path):
     code, out, err = run(capsys, "calibrate", path)
     assert code == 2 and out == "" and "value_mm" in err
     assert path.read_text() == "reading,value\nxy+,1\n"
+
+
+def test_simulate_with_gauges_on_the_bar_surface(capsys, tmp_path):
+    mid, bar = tmp_path / "mid.csv", tmp_path / "bar.csv"
+    geometry = tmp_path / "g.yaml"
+    geometry.write_text("drho_mm: [1, 0, 0]\n")
+    assert run(capsys, "simulate", "--geometry", geometry, "--out", mid)[0] == 0
+    assert run(capsys, "simulate", "--geometry", geometry, "--bar-radius", 6, "--out", bar)[0] == 0
+    from orthoglide_pin.measurements import read_readings
+
+    difference = read_readings(bar) - read_readings(mid)
+    assert 1e-7 < np.max(np.abs(difference)) < 1e-4  # a point tip on a 6 mm bar: off-centre contact
+    assert "radius 6 mm" in bar.read_text().splitlines()[0]
+    assert run(capsys, "simulate", "--bar-radius", 0, "--out", tmp_path / "x.csv")[0] == 2

@@ -113,3 +113,46 @@ def test_designs_beyond_the_paper_full_equals_pss_and_ift_matches_fd(rng):
     two = two_gauge_design(geometry)
     np.testing.assert_array_equal(two.noise_covariance(1.0), 2 * np.eye(6))
     assert isinstance(design, ExperimentDesign)
+
+
+def test_bar_contact_by_bisection():
+    from orthoglide_pin.gauges import bar_contact
+
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        point, axis = rng.normal(size=3) * 0.01, rng.normal(size=3)
+        direction = np.cross(axis, rng.normal(size=3))
+        gauge = point + 0.002 * rng.normal(size=3)
+        radius = 0.006
+        t = bar_contact(gauge, direction, point, axis, radius)
+        u, e = axis / np.linalg.norm(axis), direction / np.linalg.norm(direction)
+
+        def distance(s, gauge=gauge, e=e, point=point, u=u):
+            w = gauge + s * e - point
+            return np.linalg.norm(w - (w @ u) * u)
+
+        # independent: bisection from far out on the + side down to the first contact
+        hi, lo = 1.0, t - 1e-3
+        assert distance(hi) > radius and distance(lo) < radius
+        for _ in range(80):
+            mid = 0.5 * (hi + lo)
+            hi, lo = (mid, lo) if distance(mid) > radius else (hi, mid)
+        assert t == pytest.approx(hi, abs=1e-12)
+
+
+def test_bar_surface_readings_follow_the_midline_to_first_order(rng):
+    from orthoglide_pin.gauges import bar_surface_readings
+    from orthoglide_pin.urdf import BAR_RADIUS
+
+    assert np.max(np.abs(bar_surface_readings(PROTOTYPE, BAR_RADIUS))) < 1e-15
+    geometry = random_six_parameters(rng, 0.002)
+    surface = bar_surface_readings(geometry, BAR_RADIUS)
+    midline = full_model_readings(geometry).readings
+    # A point tip on a round bar that has also moved sideways by s (the other gauge's
+    # reading of the same leg and posture) touches off-centre: it reads s^2 / 2R less.
+    value = dict(zip(READINGS, midline))
+    sideways = np.array([value[next(o for o in READINGS if o[1:] == n[1:] and o != n)] for n in READINGS])
+    predicted = -(sideways**2) / (2 * BAR_RADIUS)
+    difference = surface - midline
+    assert np.max(np.abs(difference)) > 1e-6  # a real effect (> 1e-3 mm) ...
+    assert np.max(np.abs(difference - predicted)) < 0.02 * np.max(np.abs(difference))  # ... explained to 2 %

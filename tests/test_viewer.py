@@ -188,3 +188,48 @@ def test_static_page_renders_the_mechanism_in_a_real_headless_browser(tmp_path):
         others = [c for c in range(3) if c != channel]
         strong = (pixels[:, channel] > 150) & np.all(pixels[:, others] < 120, axis=1)
         assert strong.sum() > 100, f"no carriage of colour channel {channel} in the screenshot"
+
+
+def meshcat_servers() -> set[int]:
+    """Every meshcat server process on the machine."""
+    found = set()
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                cmdline = (entry / "cmdline").read_bytes().decode(errors="replace")
+            except OSError:
+                continue
+            if "meshcat" in cmdline and "server" in cmdline:
+                found.add(int(entry.name))
+    return found
+
+
+def test_live_view_serves_until_ctrl_c_then_shuts_the_server_down():
+    import signal
+    import sys
+    import time
+
+    before = meshcat_servers()
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "orthoglide_pin", "view", "--posture", "YMin"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        line = ""
+        deadline = time.monotonic() + 120
+        while "Ctrl-C" not in line and time.monotonic() < deadline:
+            line = proc.stdout.readline()
+            if not line and proc.poll() is not None:
+                break
+        assert re.search(r"meshcat scene at http://127\.0\.0\.1:\d+/static/ \(posture: YMin\)", line), line
+        assert meshcat_servers() - before, "no meshcat server is running while the scene is served"
+        proc.send_signal(signal.SIGINT)
+        assert proc.wait(timeout=30) == 0
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    time.sleep(0.5)
+    assert meshcat_servers() - before == set()
