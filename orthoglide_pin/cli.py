@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from collections.abc import Sequence
 
@@ -139,14 +140,15 @@ def _cmd_postures(args: argparse.Namespace) -> int:
         return 0
     print(f"Seven calibration postures, full model (L = {geometry.L * 1e3:g} mm); lengths in mm")
     header = (
-        f"{'posture':8} {'rho_x':>9} {'rho_y':>9} {'rho_z':>9}   {'tcp_x':>9} {'tcp_y':>9} {'tcp_z':>9}   {'residual [mm]':>13} {'iter':>4}"
+        f"{'posture':8} {'rho_x':>9} {'rho_y':>9} {'rho_z':>9}   {'tcp_x':>9} {'tcp_y':>9} {'tcp_z':>9}   "
+        f"{'residual [mm]':>13} {'iter':>4}  closure"
     )
     print(header)
     for row in rows:
         rho, tcp = row["rho_mm"], row["tcp_mm"]
         print(
             f"{row['name']:8} {' '.join(map(_fixed, rho))}   {' '.join(map(_fixed, tcp))}"
-            f"   {row['closure_residual_mm']:13.2e} {row['iterations']:4d}"
+            f"   {row['closure_residual_mm']:13.2e} {row['iterations']:4d}  {'exact' if row['exact_closure'] else 'least squares'}"
         )
     return 0
 
@@ -444,6 +446,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except OrthoglideError as exc:
         print(f"orthoglide: error: {exc}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # output piped into `head` and the like: not an error
+        sys.stdout = open(os.devnull, "w")  # noqa: SIM115 - keep Python's exit flush quiet
+        return 0
 
 
 if __name__ == "__main__":  # pragma: no cover
