@@ -91,34 +91,37 @@ class ClosureSolver:
         self._weld = [k == "6d" for k in omodel.constraint_kinds]
         self._guess = np.zeros(self.model.nq)
         self._leg_base = [int(k) for k in omodel.actuated]
-        self._residual = np.zeros(self.n_rows)
-        self._jacobian = np.zeros((self.n_rows, self.model.nv))
+        self._pairs = list(zip(omodel.constraints, self.cdatas))
+        # Rows in metres: the weld rotation rows are multiplied by the angle weight.
+        self._row_weights = np.ones(self.n_rows)
+        for rows, weld in zip(self.slices, self._weld):
+            if weld:
+                self._row_weights[rows.start + 3 : rows.stop] = self.angle_weight
 
     # ---- evaluation --------------------------------------------------------
     def residual(self, q: np.ndarray) -> np.ndarray:
         """Weighted closure residual (rows, m) at ``q``; leaves the constraint data at ``q``."""
         model, data = self.model, self.data
         pin.forwardKinematics(model, data, q)
-        r, w = self._residual, self.angle_weight
-        for cm, cd, rows, weld in zip(self.omodel.constraints, self.cdatas, self.slices, self._weld):
+        for cm, cd in self._pairs:
             cm.calc(model, data, cd)
-            r[rows] = cd.constraint_position_error
-            if weld:
-                r[rows.start + 3 : rows.stop] *= w
+        r = np.concatenate([cd.constraint_position_error for cd in self.cdatas])
+        r *= self._row_weights
         return r
 
     def _jacobian_at_last_residual(self, q: np.ndarray) -> np.ndarray:
         # Same q as the last residual() call: its constraint data are current.
         model, data = self.model, self.data
         pin.computeJointJacobians(model, data, q)
-        J, w = self._jacobian, self.angle_weight
-        for cm, cd, rows, weld in zip(self.omodel.constraints, self.cdatas, self.slices, self._weld):
+        blocks = []
+        for (cm, cd), weld in zip(self._pairs, self._weld):
             if weld:
                 c1Mc2 = cd.c1Mc2
-                J[rows] = pin.Jlog6(c1Mc2) @ c1Mc2.inverse().action @ cm.jacobian(model, data, cd)
-                J[rows.start + 3 : rows.stop] *= w
+                blocks.append(pin.Jlog6(c1Mc2) @ c1Mc2.toActionMatrixInverse() @ cm.jacobian(model, data, cd))
             else:
-                J[rows] = cm.jacobian(model, data, cd)
+                blocks.append(cm.jacobian(model, data, cd))
+        J = np.vstack(blocks)
+        J *= self._row_weights[:, None]
         return J
 
     def evaluate(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
