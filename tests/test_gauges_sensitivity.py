@@ -156,3 +156,31 @@ def test_bar_surface_readings_follow_the_midline_to_first_order(rng):
     difference = surface - midline
     assert np.max(np.abs(difference)) > 1e-6  # a real effect (> 1e-3 mm) ...
     assert np.max(np.abs(difference - predicted)) < 0.02 * np.max(np.abs(difference))  # ... explained to 2 %
+
+
+def test_analytic_jacobian_is_eq11_as_printed():
+    import math
+
+    def abc(alpha):
+        s = math.sin(alpha)
+        return s, (0.5 + s) * math.tan(alpha), (0.5 + s) / math.cos(alpha) - 0.5
+
+    (a1, b1, c1) = abc(math.asin(PROTOTYPE.rho_max / PROTOTYPE.L))
+    (a2, b2, c2) = abc(math.asin(PROTOTYPE.rho_min / PROTOTYPE.L))
+    printed = np.array(  # the matrix of eq. (11), row by row
+        [
+            [a1, b1, 0, -c1, -b1, 0],
+            [b1, a1, 0, -b1, -c1, 0],
+            [a2, b2, 0, -c2, -b2, 0],
+            [b2, a2, 0, -b2, -c2, 0],
+            [0, a1, b1, 0, -c1, -b1],
+            [0, b1, a1, 0, -b1, -c1],
+            [0, a2, b2, 0, -c2, -b2],
+            [0, b2, a2, 0, -b2, -c2],
+            [a1, 0, b1, -c1, 0, -b1],
+            [b1, 0, a1, -b1, 0, -c1],
+            [a2, 0, b2, -c2, 0, -b2],
+            [b2, 0, a2, -b2, 0, -c2],
+        ]
+    )
+    np.testing.assert_array_equal(analytic_jacobian(PROTOTYPE), printed)
