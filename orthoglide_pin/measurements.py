@@ -82,7 +82,7 @@ def format_readings(readings_m: np.ndarray, comment: str | None = None) -> str:
             out.write(f"# {line}\n")
     out.write(",".join(HEADER) + "\n")
     for name, value in zip(READINGS, np.asarray(readings_m)):
-        out.write(f"{name},{value * 1e3:.9f}\n")
+        out.write(f"{name},{float(value) * 1e3!r}\n")  # every digit: a round trip loses nothing
     return out.getvalue()
 
 
