@@ -89,16 +89,21 @@ def time_package(cases, repeat: int) -> tuple[float, float]:
     return n / best, iterations / n
 
 
-def time_generic(cases) -> tuple[float, float]:
+def time_generic(cases, warm_start: bool = True) -> tuple[float, float]:
     """Solves per second of scipy least_squares (2-point Jacobian) on the same residual,
-    and the largest configuration difference from the package's answer [rad or m]."""
+    and the largest configuration difference from the package's answer [rad or m].
+
+    ``warm_start``: start from the package's PSS warm start (the conservative
+    comparison); otherwise from the assembled nominal Zero configuration (all passive
+    joints zero), as a user without the PSS solution would.
+    """
     t0 = time.perf_counter()
     n, worst = 0, 0.0
     answers = []
     for solver, rhos in cases:
         passive = solver.omodel.passive
         for rho in rhos:
-            q = solver.initial_guess(rho)
+            q = solver.initial_guess(rho) if warm_start else np.zeros(solver.model.nq)
             q[solver.omodel.actuated] = rho - PROTOTYPE.L
 
             def residual(x, q=q, solver=solver, passive=passive):
@@ -153,6 +158,7 @@ def run(geometries: int = 20, repeat: int = 3, seed: int = 0, quiet: bool = True
     rate_err, it_err = time_package(err, repeat)
     generic_six, diff_six = time_generic(six)
     generic_err, diff_err = time_generic(err)
+    cold_err, diff_cold = time_generic(err, warm_start=False)
     pss_rate = time_pss([s.omodel.geometry for s, _ in six], repeat)
     sens = time_sensitivity(six[0][0].omodel.geometry)
     rows = [
@@ -169,6 +175,12 @@ def run(geometries: int = 20, repeat: int = 3, seed: int = 0, quiet: bool = True
             "value": generic_err,
             "unit": "solves/s",
             "note": f"package is {rate_err / generic_err:.0f}x faster; answers differ by {diff_err:.1e}",
+        },
+        {
+            "what": "closure, with tilts and offsets (scipy, from the nominal Zero configuration)",
+            "value": cold_err,
+            "unit": "solves/s",
+            "note": f"package is {rate_err / cold_err:.0f}x faster; answers differ by {diff_cold:.1e}",
         },
         {
             "what": "PSS closed form, vectorised",
