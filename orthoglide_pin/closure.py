@@ -222,7 +222,7 @@ class ClosureSolver:
         """
         q = np.array(q0, dtype=float)
         passive = self.omodel.passive
-        residual = math.inf
+        residual, previous_step, settled = math.inf, math.inf, False
         for iteration in range(self.max_iterations + 1):
             r = self.residual(q)
             residual = math.sqrt(float(r @ r))
@@ -230,6 +230,8 @@ class ClosureSolver:
                 break
             if residual < self.tolerance:
                 return self._result(q, r, residual, iteration, True)
+            if settled:
+                return self._least_squares(q, r, residual, iteration, strict)
             if iteration == self.max_iterations:
                 break
             Jp = self._jacobian_at_last_residual(q)[:, passive]
@@ -243,22 +245,31 @@ class ClosureSolver:
             if info != 0:  # not positive definite: fall back on the SVD
                 step = np.linalg.lstsq(Jp, r, rcond=1e-10)[0]
             step = -step
+            step_norm = math.sqrt(float(step @ step))
             # Stationary least-squares closure: the gradient vanishes (to rounding).
-            if math.sqrt(float(gradient @ gradient)) <= 1e-13 * (1.0 + residual) or math.sqrt(float(step @ step)) < STEP_TOLERANCE:
-                if strict:
-                    raise ClosureError(
-                        f"the loops do not close exactly: least-squares residual {residual * 1e3:.3g} mm "
-                        f"> tolerance {self.tolerance * 1e3:.3g} mm",
-                        residual,
-                        self.tolerance,
-                    )
-                return self._result(q, r, residual, iteration, False)
+            if math.sqrt(float(gradient @ gradient)) <= 1e-13 * (1.0 + residual) or step_norm < STEP_TOLERANCE:
+                return self._least_squares(q, r, residual, iteration, strict)
             q[passive] += step
+            # Gauss-Newton on a non-zero residual converges linearly: at the observed rate,
+            # the error left after this step is about step * rate / (1 - rate). Once that
+            # is below the step tolerance, the next residual is the answer (no Jacobian).
+            rate = step_norm / previous_step  # 0 after the first step: no rate observed yet
+            settled = 0.0 < rate < 0.5 and step_norm * rate / (1.0 - rate) < STEP_TOLERANCE
+            previous_step = step_norm
         raise ClosureError(
             f"closure did not converge in {self.max_iterations} iterations: residual {residual * 1e3:.3g} mm",
             residual,
             self.tolerance,
         )
+
+    def _least_squares(self, q: np.ndarray, r: np.ndarray, residual: float, iterations: int, strict: bool) -> ClosureResult:
+        if strict:
+            raise ClosureError(
+                f"the loops do not close exactly: least-squares residual {residual * 1e3:.3g} mm > tolerance {self.tolerance * 1e3:.3g} mm",
+                residual,
+                self.tolerance,
+            )
+        return self._result(q, r, residual, iterations, False)
 
     def _result(self, q: np.ndarray, r: np.ndarray, residual: float, iterations: int, exact: bool) -> ClosureResult:
         point, angle = self._split_errors(r)
