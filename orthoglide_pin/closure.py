@@ -30,8 +30,9 @@ from .pss import PSSModel
 
 #: Residual norm below which a closure counts as exact [m].
 EXACT_TOLERANCE = 1e-12
-#: A least-squares closure is final when the next Gauss-Newton step is shorter [m or rad].
-STEP_TOLERANCE = 1e-14
+#: A least-squares closure is final when the error left in the passive joints is
+#: estimated below this [m or rad] (1e-11 rad moves a point of the 0.3 m legs by 3e-12 m).
+STEP_TOLERANCE = 1e-11
 
 
 class ClosureResult(NamedTuple):

@@ -195,7 +195,9 @@ def test_previous_posture_warm_start_follows_a_path(rng):
 
 def test_least_squares_closure_is_final_within_the_step_tolerance(rng):
     # The solver stops once its convergence-rate estimate says the error left is below
-    # 1e-14; restarting from its answer must not move it by more than that (to rounding).
+    # STEP_TOLERANCE; restarting from its answer must not move it by more than that.
+    from orthoglide_pin.closure import STEP_TOLERANCE
+
     geometry = PROTOTYPE.replace(
         axis_tilt=tuple(tuple(np.radians(rng.uniform(-0.3, 0.3, 2))) for _ in range(3)),
         bar_length_diff=tuple(rng.uniform(-2e-4, 2e-4, 3)),
@@ -205,5 +207,5 @@ def test_least_squares_closure_is_final_within_the_step_tolerance(rng):
         first = solver.solve(commanded_actuators(geometry, name))
         assert not first.exact and first.iterations >= 2
         again = solver.solve_configuration(first.q)
-        assert np.max(np.abs(again.q - first.q)) < 1e-12
+        assert np.linalg.norm(again.q - first.q) < 2 * STEP_TOLERANCE
         assert again.residual_m == pytest.approx(first.residual_m, rel=1e-9)
