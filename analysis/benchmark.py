@@ -150,7 +150,7 @@ def time_sensitivity(geometry, eps: float = 1e-6) -> dict:
     return {"ift_s": t_ift, "fd_s": t_fd, "max_difference": float(np.max(np.abs(J - np.stack(cols, 1)))), "parameters": len(names)}
 
 
-def run(geometries: int = 20, repeat: int = 3, seed: int = 0, quiet: bool = True) -> dict:
+def run(geometries: int = 20, repeat: int = 5, seed: int = 0, quiet: bool = True) -> dict:
     rng = np.random.default_rng(seed)
     six = _cases(random_geometries(rng, geometries, errors=False))
     err = _cases(random_geometries(rng, geometries, errors=True))
@@ -225,7 +225,7 @@ def format_table(result: dict) -> str:
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--geometries", type=int, default=20)
-    parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--repeat", type=int, default=5)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
