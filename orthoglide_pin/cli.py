@@ -400,7 +400,7 @@ def _cmd_report(args: argparse.Namespace) -> int:
 
 
 def _cmd_view(args: argparse.Namespace) -> int:
-    import os
+    import signal
     import time
     from pathlib import Path
 
@@ -428,12 +428,21 @@ def _cmd_view(args: argparse.Namespace) -> int:
             write_text_atomically(target, html, force=args.force)
             print(f"wrote {target} ({len(html) / 1e6:.1f} MB, opens without a server)")
             return 0
-        print(f"meshcat scene at {server.url} (posture: {info.posture}); Ctrl-C to stop", flush=True)
+
+        def stop(signum, frame):  # also where SIGINT was inherited as ignored (background jobs, CI)
+            raise KeyboardInterrupt
+
+        previous = {s: signal.signal(s, stop) for s in (signal.SIGINT, signal.SIGTERM)}
         try:
+            # Announced only once Ctrl-C is handled, so that an early one still shuts down cleanly.
+            print(f"meshcat scene at {server.url} (posture: {info.posture}); Ctrl-C to stop", flush=True)
             while True:
                 time.sleep(3600)
         except KeyboardInterrupt:
             print("stopping the meshcat server")
+        finally:
+            for s, handler in previous.items():
+                signal.signal(s, handler)
     return 0
 
 
