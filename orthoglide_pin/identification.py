@@ -19,7 +19,7 @@ import scipy.optimize
 
 from .errors import OrthoglideError
 from .gauges import READINGS, full_model_readings, pss_readings, pss_readings_jacobian
-from .geometry import SIX_PARAMETERS, Geometry
+from .geometry import PROTOTYPE, SIX_PARAMETERS, Geometry
 from .identifiability import analyse, describe_direction, scale_to_boundary_units
 from .sensitivity import ReadingSensitivity, resolve_parameters
 
@@ -105,8 +105,6 @@ def identify_linear(
         combine: Optional (m x 12) matrix of observed combinations of readings (e.g. the
             differences of Table 1).
     """
-    from .geometry import PROTOTYPE
-
     names = resolve_parameters(names)
     S = _combination(combine)
     readings = check_readings(readings, S.shape[0])
@@ -140,8 +138,6 @@ def identify_nonlinear(
         tolerance: ``xtol``/``ftol``/``gtol`` of least_squares.
         combine: Optional (m x 12) matrix of observed combinations of readings.
     """
-    from .geometry import PROTOTYPE
-
     names = resolve_parameters(names)
     S = _combination(combine)
     readings = check_readings(readings, S.shape[0])

@@ -11,6 +11,7 @@ import html
 import json
 import math
 import os
+import re
 import shutil
 import sys
 import time
@@ -20,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .closure import ClosureSolver
 from .comparison import beyond_assumptions, six_parameter_agreement
 from .covariance import check_sigma, least_squares_covariance, sample_reading_noise
 from .errors import OrthoglideError
@@ -27,8 +29,9 @@ from .gauges import READINGS, full_model_readings
 from .geometry import ERROR_PARAMETERS, PARAMETERS, SIX_PARAMETERS, Geometry, dump_geometry, from_boundary, parameter_unit, to_boundary
 from .identifiability import analyse, describe_direction, scale_to_boundary_units
 from .identification import identify_linear, identify_nonlinear
+from .model import OrthoglideModel
 from .paper_data import DIFFERENCES, difference_matrix, experiment_differences, experiment_readings
-from .postures import solve_postures
+from .postures import solve_postures, tcp_position
 from .pss import PSSModel
 from .reproduction import section_3_4, table1, table2_and_3
 from .sensitivity import ReadingSensitivity, analytic_jacobian, resolve_parameters
@@ -119,8 +122,6 @@ class _Doc:
 
 def _inline(text: str) -> str:
     # `code` spans and [text](link) links, the only inline Markdown the report writes.
-    import re
-
     text = html.escape(text)
     text = re.sub(r"`([^`]+)`", r"<code>\1</code>", text)
     return re.sub(r"\[([^\]]+)\]\(([^)]+)\)", r"<a href='\2'>\1</a>", text)
@@ -309,10 +310,6 @@ def _build(folder: Path, geometry: Geometry, sigma_mm: float, settings: ReportSe
         tilt = "axis_tilt_x_a"
         tilted = geometry.with_parameter(tilt, geometry.parameter(tilt) + from_boundary(tilt, 0.1))
         maps = {}
-        from .closure import ClosureSolver
-        from .model import OrthoglideModel
-        from .postures import tcp_position
-
         nominal = PSSModel.from_geometry(geometry.nominal())
         for title, g in (("six parameters of this geometry", geometry), (f"with {tilt} + 0.1 deg", tilted)):
             solver = ClosureSolver(OrthoglideModel.from_geometry(g))

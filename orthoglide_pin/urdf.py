@@ -28,7 +28,7 @@ import numpy as np
 import pinocchio as pin
 import yaml
 
-from .geometry import LEGS, PROTOTYPE, Geometry
+from .geometry import LEGS, PARAMETERS, PROTOTYPE, Geometry
 
 #: Committed files for the prototype geometry.
 URDF_DIR = Path(__file__).resolve().parent.parent / "urdf"
@@ -363,8 +363,6 @@ def virtual_joint_coefficients(name: str) -> list[tuple[str, float]]:
     Every parameter of :data:`orthoglide_pin.geometry.PARAMETERS` is a combination of
     virtual joints of the sensitivity URDF (``generate_urdf(..., sensitivity=True)``).
     """
-    from .geometry import PARAMETERS
-
     if name not in PARAMETERS:
         raise KeyError(name)
     field, leg_index, comp, _ = PARAMETERS[name]
