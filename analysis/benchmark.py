@@ -32,6 +32,7 @@ import scipy  # noqa: E402
 import scipy.optimize  # noqa: E402
 
 from orthoglide_pin import PROTOTYPE, ClosureSolver, OrthoglideModel  # noqa: E402
+from orthoglide_pin.comparison import random_six_parameter_geometry  # noqa: E402
 from orthoglide_pin.gauges import full_model_readings  # noqa: E402
 from orthoglide_pin.geometry import PARAMETERS  # noqa: E402
 from orthoglide_pin.postures import POSTURES, commanded_actuators  # noqa: E402
@@ -61,7 +62,7 @@ def machine() -> dict:
 def random_geometries(rng: np.random.Generator, n: int, errors: bool):
     out = []
     for _ in range(n):
-        g = PROTOTYPE.replace(drho=tuple(rng.uniform(-5e-3, 5e-3, 3)), dL=tuple(rng.uniform(-5e-3, 5e-3, 3)))
+        g = random_six_parameter_geometry(rng, PROTOTYPE, 5e-3)
         if errors:
             g = g.replace(
                 axis_tilt=tuple(tuple(np.radians(rng.uniform(-0.3, 0.3, 2))) for _ in range(3)),

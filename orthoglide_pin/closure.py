@@ -136,10 +136,6 @@ class ClosureSolver:
         r = self.residual(q)
         return r, self._jacobian_at_last_residual(q)
 
-    def errors(self, q: np.ndarray) -> tuple[float, float]:
-        """Largest translation error [m] and weld rotation error [rad] at ``q``."""
-        return self._split_errors(self.residual(q))
-
     def _split_errors(self, r: np.ndarray) -> tuple[float, float]:
         point, angle = 0.0, 0.0
         values = r.tolist()

@@ -5,13 +5,12 @@ from __future__ import annotations
 import numpy as np
 
 from orthoglide_pin import PROTOTYPE, Geometry
+from orthoglide_pin.comparison import random_six_parameter_geometry
 
 
 def random_six_parameters(rng: np.random.Generator, scale_m: float = 0.005) -> Geometry:
     """The prototype with encoder offsets and leg-length deviations drawn in +-scale."""
-    drho = tuple(rng.uniform(-scale_m, scale_m, 3))
-    dL = tuple(rng.uniform(-scale_m, scale_m, 3))
-    return PROTOTYPE.replace(drho=drho, dL=dL)
+    return random_six_parameter_geometry(rng, PROTOTYPE, scale_m)
 
 
 def finite_difference(f, x: np.ndarray, eps: float) -> np.ndarray:
