@@ -525,7 +525,8 @@ def _build(folder: Path, geometry: Geometry, sigma_mm: float, settings: ReportSe
     doc.h(2, "7. Monte Carlo check of the covariance")
     doc.p(
         f"{n} simulated experiments: readings of the full model of a random machine (six parameters in +-1 mm) plus gauge noise "
-        f"(sigma = {sigma_mm:g} mm on every raw reading), identified by the nonlinear fit. The sample std of a normal sample has a "
+        f"(sigma = {sigma_mm:g} mm on every raw reading), identified by the nonlinear fit of the PSS model (equal to the full "
+        "model for the six parameters, and faster). The sample std of a normal sample has a "
         f"relative standard error of {100 / math.sqrt(2 * (n - 1)):.1f} %."
     )
     doc.table(
