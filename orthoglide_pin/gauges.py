@@ -32,7 +32,7 @@ import numpy as np
 from .closure import ClosureSolver
 from .geometry import Geometry
 from .model import OrthoglideModel
-from .postures import frame_position, tcp_position
+from .postures import frame_position, frame_positions
 from .pss import PSSModel
 
 #: The twelve readings of the paper in the order of eq. (11).
@@ -264,11 +264,8 @@ def full_model_midlines(geometry: Geometry, design: ExperimentDesign, solver: Cl
     for key in design.postures:
         result = solver.solve(nominal.inverse_kinematics(posture_tcp(key)))
         worst, exact = max(worst, result.residual_m), exact and result.exact
-        midlines[key] = {
-            i: (frame_position(omodel, data, result.q, f"{leg}_B"), frame_position(omodel, data, result.q, f"{leg}_C"))
-            for i, leg in enumerate("xyz")
-        }
-        tcp[key] = tcp_position(omodel, data, result.q)
+        *ends, tcp[key] = frame_positions(omodel, data, result.q, *(f"{leg}_{end}" for leg in "xyz" for end in "BC"), "tcp")
+        midlines[key] = {i: (ends[2 * i], ends[2 * i + 1]) for i in range(3)}
     return midlines, worst, exact, tcp
 
 

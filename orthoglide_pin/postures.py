@@ -70,8 +70,13 @@ def tcp_position(omodel: OrthoglideModel, data: pin.Data, q: np.ndarray) -> np.n
 
 def frame_position(omodel: OrthoglideModel, data: pin.Data, q: np.ndarray, frame: str) -> np.ndarray:
     """World position [m] of a named frame at ``q``."""
+    return frame_positions(omodel, data, q, frame)[0]
+
+
+def frame_positions(omodel: OrthoglideModel, data: pin.Data, q: np.ndarray, *frames: str) -> list[np.ndarray]:
+    """World positions [m] of named frames at ``q`` (one forward kinematics for all)."""
     pin.forwardKinematics(omodel.model, data, q)
-    return pin.updateFramePlacement(omodel.model, data, omodel.frame_id(frame)).translation.copy()
+    return [pin.updateFramePlacement(omodel.model, data, omodel.frame_id(f)).translation.copy() for f in frames]
 
 
 def solve_postures(

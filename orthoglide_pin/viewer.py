@@ -35,7 +35,7 @@ from .errors import OrthoglideError
 from .gauges import READINGS, reading_axes
 from .geometry import PARAMETERS, PROTOTYPE, Geometry, from_boundary, parameter_unit
 from .model import OrthoglideModel
-from .postures import POSTURES, commanded_actuators, frame_position
+from .postures import POSTURES, commanded_actuators, frame_position, frame_positions
 from .sensitivity import ReadingSensitivity
 from .urdf import BAR_RADIUS
 
@@ -224,7 +224,7 @@ def build_scene(
         if key in gauges:
             continue
         leg = "xyz"[leg_axis]
-        mid = 0.5 * (frame_position(omodel, data, q_zero, f"{leg}_B") + frame_position(omodel, data, q_zero, f"{leg}_C"))
+        mid = 0.5 * sum(frame_positions(omodel, data, q_zero, f"{leg}_B", f"{leg}_C"))
         e = np.eye(3)[direction]
         # Drawn where a real gauge touches: on the bar surface, the width-side gauge on
         # the outer bar (the model itself measures the midline, see gauges.py).
