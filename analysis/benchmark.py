@@ -32,12 +32,12 @@ import scipy  # noqa: E402
 import scipy.optimize  # noqa: E402
 
 from orthoglide_pin import PROTOTYPE, ClosureSolver, OrthoglideModel  # noqa: E402
-from orthoglide_pin.comparison import random_six_parameter_geometry  # noqa: E402
-from orthoglide_pin.gauges import full_model_readings  # noqa: E402
-from orthoglide_pin.geometry import PARAMETERS  # noqa: E402
-from orthoglide_pin.postures import POSTURES, commanded_actuators  # noqa: E402
-from orthoglide_pin.pss import PSSModel  # noqa: E402
-from orthoglide_pin.sensitivity import ReadingSensitivity  # noqa: E402
+from orthoglide_pin.machine.gauges import full_model_readings  # noqa: E402
+from orthoglide_pin.machine.geometry import PARAMETERS  # noqa: E402
+from orthoglide_pin.machine.postures import POSTURES, commanded_actuators  # noqa: E402
+from orthoglide_pin.machine.pss import PSSModel  # noqa: E402
+from orthoglide_pin.study.comparison import random_six_parameter_geometry  # noqa: E402
+from orthoglide_pin.study.sensitivity import ReadingSensitivity  # noqa: E402
 
 
 def machine() -> dict:

@@ -25,11 +25,11 @@ import json
 import numpy as np
 
 from orthoglide_pin import PROTOTYPE, Geometry
-from orthoglide_pin.covariance import least_squares_covariance
-from orthoglide_pin.gauges import ExperimentDesign, paper_design, relative_reading, stroke_design, two_gauge_design
-from orthoglide_pin.geometry import SIX_PARAMETERS
-from orthoglide_pin.identifiability import analyse, scale_to_boundary_units
-from orthoglide_pin.sensitivity import ReadingSensitivity
+from orthoglide_pin.machine.gauges import ExperimentDesign, paper_design, relative_reading, stroke_design, two_gauge_design
+from orthoglide_pin.machine.geometry import SIX_PARAMETERS
+from orthoglide_pin.study.covariance import least_squares_covariance
+from orthoglide_pin.study.identifiability import analyse, scale_to_boundary_units
+from orthoglide_pin.study.sensitivity import ReadingSensitivity
 
 TILTS = tuple(f"axis_tilt_{leg}_{c}" for leg in "xyz" for c in "ab")
 OFFSETS = tuple(f"axis_offset_{leg}_{c}" for leg in "xyz" for c in "ab")

@@ -11,9 +11,9 @@ import json
 import numpy as np
 
 from orthoglide_pin import PROTOTYPE, Geometry
-from orthoglide_pin.comparison import beyond_assumptions, six_parameter_agreement
-from orthoglide_pin.geometry import ERROR_PARAMETERS, from_boundary, parameter_unit
-from orthoglide_pin.sensitivity import ReadingSensitivity
+from orthoglide_pin.machine.geometry import ERROR_PARAMETERS, from_boundary, parameter_unit
+from orthoglide_pin.study.comparison import beyond_assumptions, six_parameter_agreement
+from orthoglide_pin.study.sensitivity import ReadingSensitivity
 
 
 def absorbed_by_calibration(geometry: Geometry = PROTOTYPE) -> list[dict]:

@@ -25,11 +25,11 @@ from concurrent.futures import ProcessPoolExecutor
 import numpy as np
 
 from orthoglide_pin import PROTOTYPE
-from orthoglide_pin.covariance import least_squares_covariance, sample_reading_noise
-from orthoglide_pin.gauges import full_model_readings
-from orthoglide_pin.geometry import SIX_PARAMETERS
-from orthoglide_pin.identification import identify_linear, identify_nonlinear
-from orthoglide_pin.sensitivity import analytic_jacobian
+from orthoglide_pin.machine.gauges import full_model_readings
+from orthoglide_pin.machine.geometry import SIX_PARAMETERS
+from orthoglide_pin.study.covariance import least_squares_covariance, sample_reading_noise
+from orthoglide_pin.study.identification import identify_linear, identify_nonlinear
+from orthoglide_pin.study.sensitivity import analytic_jacobian
 
 
 def trial(args: tuple) -> list[float]:

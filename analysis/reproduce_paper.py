@@ -8,7 +8,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from orthoglide_pin.reproduction import section_3_4, table1, table2_and_3
+from orthoglide_pin.study.reproduction import section_3_4, table1, table2_and_3
 
 
 def run(quiet: bool = True) -> dict:

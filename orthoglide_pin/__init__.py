@@ -2,14 +2,13 @@
 
 The main objects:
 
-* :class:`~orthoglide_pin.geometry.Geometry` and :data:`~orthoglide_pin.geometry.PROTOTYPE`;
-* :class:`~orthoglide_pin.model.OrthoglideModel`: the Pinocchio tree and its loop closures;
-* :class:`~orthoglide_pin.closure.ClosureSolver`: the closed-chain solver;
-* :class:`~orthoglide_pin.pss.PSSModel`: the paper's simplified model;
-* :func:`~orthoglide_pin.postures.solve_postures`: the seven calibration postures.
+* :class:`~orthoglide_pin.machine.geometry.Geometry` and :data:`~orthoglide_pin.machine.geometry.PROTOTYPE`;
+* :class:`~orthoglide_pin.machine.model.OrthoglideModel`: the Pinocchio tree and its loop closures;
+* :class:`~orthoglide_pin.machine.closure.ClosureSolver`: the closed-chain solver;
+* :class:`~orthoglide_pin.machine.pss.PSSModel`: the paper's simplified model;
+* :func:`~orthoglide_pin.machine.postures.solve_postures`: the seven calibration postures.
 """
 
-from .closure import ClosureResult, ClosureSolver
 from .errors import (
     ActuatorRangeError,
     ClosureError,
@@ -17,10 +16,11 @@ from .errors import (
     OrthoglideError,
     UnreachableError,
 )
-from .geometry import PROTOTYPE, Geometry, dump_geometry, load_geometry
-from .model import OrthoglideModel
-from .postures import POSTURES, commanded_actuators, solve_postures
-from .pss import PSSModel
+from .machine.closure import ClosureResult, ClosureSolver
+from .machine.geometry import PROTOTYPE, Geometry, dump_geometry, load_geometry
+from .machine.model import OrthoglideModel
+from .machine.postures import POSTURES, commanded_actuators, solve_postures
+from .machine.pss import PSSModel
 
 __version__ = "0.1.0"
 

@@ -30,14 +30,14 @@ import pinocchio as pin
 from meshcat.animation import Animation
 from pinocchio.visualize import MeshcatVisualizer
 
-from .closure import ClosureSolver
 from .errors import OrthoglideError
-from .gauges import READINGS, reading_axes
-from .geometry import PARAMETERS, PROTOTYPE, Geometry, from_boundary, parameter_unit
-from .model import OrthoglideModel
-from .postures import POSTURES, commanded_actuators, frame_position, frame_positions
-from .sensitivity import ReadingSensitivity
-from .urdf import BAR_RADIUS
+from .machine.closure import ClosureSolver
+from .machine.gauges import READINGS, reading_axes
+from .machine.geometry import PARAMETERS, PROTOTYPE, Geometry, from_boundary, parameter_unit
+from .machine.model import OrthoglideModel
+from .machine.postures import POSTURES, commanded_actuators, frame_position, frame_positions
+from .machine.urdf import BAR_RADIUS
+from .study.sensitivity import ReadingSensitivity
 
 #: Posture order of the experiment (section 4.1: Zero -> Max -> Min -> Zero, per leg).
 EXPERIMENT_ORDER = ("Zero", "XMax", "XMin", "Zero", "YMax", "YMin", "Zero", "ZMax", "ZMin", "Zero")
@@ -166,7 +166,7 @@ def build_scene(
         geometry: The machine.
         posture: Posture to display (ignored when ``animate``).
         animate: Bake the experiment's posture sequence as an animation.
-        parameter: A parameter name (``orthoglide_pin.geometry.PARAMETERS``) to show
+        parameter: A parameter name (``orthoglide_pin.machine.geometry.PARAMETERS``) to show
             the sensitivity of the readings to, and the deformed mechanism.
         exaggerate: ``K``: the deformed mechanism adds ``K`` mm or ``K`` deg to the parameter.
         frames_per_move: Animation frames between two postures.

@@ -4,7 +4,7 @@ import pytest
 
 from orthoglide_pin import PROTOTYPE
 from orthoglide_pin.cli import main
-from orthoglide_pin.urdf import generate_urdf
+from orthoglide_pin.machine.urdf import generate_urdf
 
 
 def run(capsys, *argv):

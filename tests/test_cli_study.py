@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from orthoglide_pin.cli import main
-from orthoglide_pin.gauges import READINGS
+from orthoglide_pin.machine.gauges import READINGS
 
 
 def run(capsys, *argv):
@@ -133,7 +133,7 @@ def test_simulate_with_gauges_on_the_bar_surface(capsys, tmp_path):
     geometry.write_text("drho_mm: [1, 0, 0]\n")
     assert run(capsys, "simulate", "--geometry", geometry, "--out", mid)[0] == 0
     assert run(capsys, "simulate", "--geometry", geometry, "--bar-radius", 6, "--out", bar)[0] == 0
-    from orthoglide_pin.measurements import read_readings
+    from orthoglide_pin.study.measurements import read_readings
 
     difference = read_readings(bar) - read_readings(mid)
     assert 1e-7 < np.max(np.abs(difference)) < 1e-4  # a point tip on a 6 mm bar: off-centre contact

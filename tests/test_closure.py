@@ -15,7 +15,7 @@ from orthoglide_pin import (
     commanded_actuators,
     solve_postures,
 )
-from orthoglide_pin.postures import frame_position, tcp_position
+from orthoglide_pin.machine.postures import frame_position, tcp_position
 
 from .utils import finite_difference, random_six_parameters
 
@@ -196,7 +196,7 @@ def test_previous_posture_warm_start_follows_a_path(rng):
 def test_least_squares_closure_is_final_within_the_step_tolerance(rng):
     # The solver stops once its convergence-rate estimate says the error left is below
     # STEP_TOLERANCE; restarting from its answer must not move it by more than that.
-    from orthoglide_pin.closure import STEP_TOLERANCE
+    from orthoglide_pin.machine.closure import STEP_TOLERANCE
 
     geometry = PROTOTYPE.replace(
         axis_tilt=tuple(tuple(np.radians(rng.uniform(-0.3, 0.3, 2))) for _ in range(3)),

@@ -2,8 +2,8 @@ import numpy as np
 import pytest
 
 from orthoglide_pin import PROTOTYPE
-from orthoglide_pin.comparison import beyond_assumptions, discrepancy, six_parameter_agreement, workspace_samples
-from orthoglide_pin.geometry import ERROR_PARAMETERS
+from orthoglide_pin.machine.geometry import ERROR_PARAMETERS
+from orthoglide_pin.study.comparison import beyond_assumptions, discrepancy, six_parameter_agreement, workspace_samples
 
 
 def test_six_parameters_full_model_equals_pss_to_solver_precision():

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from orthoglide_pin import PROTOTYPE
-from orthoglide_pin.gauges import (
+from orthoglide_pin.machine.gauges import (
     READINGS,
     full_model_readings,
     pss_readings,
@@ -10,8 +10,8 @@ from orthoglide_pin.gauges import (
     reading_axes,
     reading_posture,
 )
-from orthoglide_pin.geometry import PARAMETERS, SIX_PARAMETERS, GeometryError, parameter_unit
-from orthoglide_pin.sensitivity import ReadingSensitivity, analytic_jacobian, resolve_parameters
+from orthoglide_pin.machine.geometry import PARAMETERS, SIX_PARAMETERS, GeometryError, parameter_unit
+from orthoglide_pin.study.sensitivity import ReadingSensitivity, analytic_jacobian, resolve_parameters
 
 from .utils import random_six_parameters
 
@@ -92,7 +92,7 @@ def test_parameter_sets():
 
 
 def test_designs_beyond_the_paper_full_equals_pss_and_ift_matches_fd(rng):
-    from orthoglide_pin.gauges import ExperimentDesign, paper_design, stroke_design, two_gauge_design
+    from orthoglide_pin.machine.gauges import ExperimentDesign, paper_design, stroke_design, two_gauge_design
 
     geometry = random_six_parameters(rng)
     design = paper_design(geometry, fraction=0.3) + stroke_design(geometry, (0.03, -0.05)) + two_gauge_design(geometry)
@@ -116,7 +116,7 @@ def test_designs_beyond_the_paper_full_equals_pss_and_ift_matches_fd(rng):
 
 
 def test_bar_contact_by_bisection():
-    from orthoglide_pin.gauges import bar_contact
+    from orthoglide_pin.machine.gauges import bar_contact
 
     rng = np.random.default_rng(3)
     for _ in range(20):
@@ -141,8 +141,8 @@ def test_bar_contact_by_bisection():
 
 
 def test_bar_surface_readings_follow_the_midline_to_first_order(rng):
-    from orthoglide_pin.gauges import bar_surface_readings
-    from orthoglide_pin.urdf import BAR_RADIUS
+    from orthoglide_pin.machine.gauges import bar_surface_readings
+    from orthoglide_pin.machine.urdf import BAR_RADIUS
 
     assert np.max(np.abs(bar_surface_readings(PROTOTYPE, BAR_RADIUS))) < 1e-15
     geometry = random_six_parameters(rng, 0.002)

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from orthoglide_pin import PROTOTYPE, Geometry, GeometryError, dump_geometry, load_geometry
-from orthoglide_pin.geometry import (
+from orthoglide_pin.machine.geometry import (
     ERROR_PARAMETERS,
     PARAMETERS,
     SIX_PARAMETERS,

@@ -2,17 +2,17 @@ import numpy as np
 import pytest
 
 from orthoglide_pin import PROTOTYPE
-from orthoglide_pin.covariance import (
+from orthoglide_pin.errors import OrthoglideError
+from orthoglide_pin.machine.gauges import READINGS, full_model_readings
+from orthoglide_pin.study.covariance import (
     gls_covariance,
     least_squares_covariance,
     reading_noise_covariance,
     sample_reading_noise,
 )
-from orthoglide_pin.errors import OrthoglideError
-from orthoglide_pin.gauges import READINGS, full_model_readings
-from orthoglide_pin.identifiability import analyse, observability_indices, scale_to_boundary_units
-from orthoglide_pin.identification import IdentifiabilityError, identify_linear, identify_nonlinear
-from orthoglide_pin.sensitivity import ReadingSensitivity, analytic_jacobian
+from orthoglide_pin.study.identifiability import analyse, observability_indices, scale_to_boundary_units
+from orthoglide_pin.study.identification import IdentifiabilityError, identify_linear, identify_nonlinear
+from orthoglide_pin.study.sensitivity import ReadingSensitivity, analytic_jacobian
 
 from .utils import random_six_parameters
 
@@ -80,7 +80,7 @@ def test_unidentifiable_sets_say_which_combination():
     with pytest.raises(IdentifiabilityError, match=r"rank 12 < 30; unidentifiable combination\(s\): .*axis_tilt"):
         identify_nonlinear(readings, "extended")
     # the six from the six differences of Table 1: drho + dL (all legs alike) is invisible
-    from orthoglide_pin.paper_data import difference_matrix
+    from orthoglide_pin.study.paper_data import difference_matrix
 
     with pytest.raises(IdentifiabilityError, match=r"0.409 drho_x \+0.409 drho_y \+0.409 drho_z \+0.407 dL_x"):
         identify_linear(np.zeros(6), analytic_jacobian(PROTOTYPE), "all", combine=difference_matrix())
@@ -111,8 +111,8 @@ def test_observability_indices_on_hand_computed_cases():
 
 def test_identifiability_of_the_paper_sets():
     S = ReadingSensitivity(PROTOTYPE)
-    from orthoglide_pin.geometry import PARAMETERS
-    from orthoglide_pin.sensitivity import resolve_parameters
+    from orthoglide_pin.machine.geometry import PARAMETERS
+    from orthoglide_pin.study.sensitivity import resolve_parameters
 
     for spec, rank in (("all", 6), ("rho", 3), ("L", 3), ("extended", 12)):
         names = resolve_parameters(spec)

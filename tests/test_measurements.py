@@ -3,8 +3,8 @@ import re
 import numpy as np
 import pytest
 
-from orthoglide_pin.gauges import READINGS
-from orthoglide_pin.measurements import MeasurementError, format_readings, parse_readings, read_readings, write_readings
+from orthoglide_pin.machine.gauges import READINGS
+from orthoglide_pin.study.measurements import MeasurementError, format_readings, parse_readings, read_readings, write_readings
 
 
 def good_text(values=None):

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from orthoglide_pin.paper_data import experiment_differences, experiment_readings
-from orthoglide_pin.reproduction import PRINT_ROUNDING_MM, section_3_4, table1, table2_and_3
+from orthoglide_pin.study.paper_data import experiment_differences, experiment_readings
+from orthoglide_pin.study.reproduction import PRINT_ROUNDING_MM, section_3_4, table1, table2_and_3
 
 # Entries of Table 2's "expected improvement" printed with the wrong sign (experiment, set, row).
 SIGN_TYPOS = {(2, "all", "zy+"), (2, "rho", "yz-"), (2, "L", "zx+"), (3, "L", "zx+")}
@@ -13,7 +13,7 @@ NOT_REPRODUCED = {(3, s, "xy-") for s in ("all", "rho", "L")} | {(3, s, "xz-") f
 
 
 def _differences_of_table2(e):
-    from orthoglide_pin.paper_data import difference_matrix
+    from orthoglide_pin.study.paper_data import difference_matrix
 
     return difference_matrix() @ experiment_readings(e)
 

@@ -6,7 +6,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from orthoglide_pin import PROTOTYPE, ActuatorRangeError, PSSModel, UnreachableError
-from orthoglide_pin.postures import POSTURES, commanded_actuators, nominal_tcp, posture_angle
+from orthoglide_pin.machine.postures import POSTURES, commanded_actuators, nominal_tcp, posture_angle
 
 from .utils import finite_difference
 

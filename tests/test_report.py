@@ -3,10 +3,10 @@ import json
 import pytest
 
 from orthoglide_pin import PROTOTYPE
-from orthoglide_pin import plots as plots_module
 from orthoglide_pin.cli import main
 from orthoglide_pin.errors import OrthoglideError
-from orthoglide_pin.report import QUICK, write_report
+from orthoglide_pin.report import plots as plots_module
+from orthoglide_pin.report.report import QUICK, write_report
 
 FILES = {
     "report.md",

@@ -7,7 +7,7 @@ import yaml
 
 from orthoglide_pin import PROTOTYPE, OrthoglideModel
 from orthoglide_pin.errors import OrthoglideError
-from orthoglide_pin.urdf import actuated_joints, closures, generate_sidecar, generate_urdf
+from orthoglide_pin.machine.urdf import actuated_joints, closures, generate_sidecar, generate_urdf
 
 REPO_URDF = Path(__file__).resolve().parent.parent / "urdf"
 

@@ -13,8 +13,8 @@ import pytest
 from orthoglide_pin import PROTOTYPE, ClosureSolver, OrthoglideModel, commanded_actuators
 from orthoglide_pin.cli import main
 from orthoglide_pin.errors import OrthoglideError
-from orthoglide_pin.gauges import READINGS
-from orthoglide_pin.postures import tcp_position
+from orthoglide_pin.machine.gauges import READINGS
+from orthoglide_pin.machine.postures import tcp_position
 
 viewer = pytest.importorskip("orthoglide_pin.viewer")
 
@@ -79,7 +79,7 @@ def test_scene_holds_mechanism_gauges_and_tcp(server):
 def test_sensitivity_arrows_are_scaled_jacobian_entries(server):
     server.vis.delete()
     info = viewer.build_scene(server.vis, PROTOTYPE, posture="Zero", parameter="axis_tilt_y_a", exaggerate=2.0)
-    from orthoglide_pin.sensitivity import ReadingSensitivity
+    from orthoglide_pin.study.sensitivity import ReadingSensitivity
 
     J = ReadingSensitivity(PROTOTYPE).jacobian(("axis_tilt_y_a",))[:, 0] * 1e3 * np.pi / 180  # mm/deg
     assert "mm/deg" in info.arrow_caption and "+ 2 deg" in info.arrow_caption

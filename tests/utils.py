@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from orthoglide_pin import PROTOTYPE, Geometry
-from orthoglide_pin.comparison import random_six_parameter_geometry
+from orthoglide_pin.study.comparison import random_six_parameter_geometry
 
 
 def random_six_parameters(rng: np.random.Generator, scale_m: float = 0.005) -> Geometry:

@@ -2,7 +2,7 @@
 
 The mechanism is a kinematic tree rooted at the fixed base ``world``. Per leg ``i`` in
 (x, y, z), in the leg's own frame (local x along the actuator, a and b the two other
-axes, see :mod:`orthoglide_pin.geometry`)::
+axes, see :mod:`orthoglide_pin.machine.geometry`)::
 
     world --i_actuator (P, x)--> i_carriage --i_carriage_revolute (R, b)--> i_proximal
     i_proximal --i_pa1 (R, a)--> i_bar1 --i_pa2 (R, a)--> i_distal
@@ -31,7 +31,7 @@ import yaml
 from .geometry import LEGS, PARAMETERS, PROTOTYPE, Geometry
 
 #: Committed files for the prototype geometry.
-URDF_DIR = Path(__file__).resolve().parent.parent / "urdf"
+URDF_DIR = Path(__file__).resolve().parents[2] / "urdf"
 PROTOTYPE_URDF = URDF_DIR / "orthoglide.urdf"
 PROTOTYPE_SIDECAR = URDF_DIR / "orthoglide.yaml"
 
@@ -360,7 +360,7 @@ def generate_urdf(geometry: Geometry = PROTOTYPE, sensitivity: bool = False) -> 
 def virtual_joint_coefficients(name: str) -> list[tuple[str, float]]:
     """Virtual joints of a named parameter, with d(joint value) / d(parameter).
 
-    Every parameter of :data:`orthoglide_pin.geometry.PARAMETERS` is a combination of
+    Every parameter of :data:`orthoglide_pin.machine.geometry.PARAMETERS` is a combination of
     virtual joints of the sensitivity URDF (``generate_urdf(..., sensitivity=True)``).
     """
     if name not in PARAMETERS:

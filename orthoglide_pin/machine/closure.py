@@ -23,7 +23,7 @@ import numpy as np
 import pinocchio as pin
 from scipy.linalg.lapack import dposv as _dposv
 
-from .errors import ActuatorRangeError, ClosureError
+from ..errors import ActuatorRangeError, ClosureError
 from .geometry import Geometry
 from .model import OrthoglideModel
 from .pss import PSSModel

@@ -18,7 +18,7 @@ import numpy as np
 import pinocchio as pin
 import yaml
 
-from .errors import OrthoglideError
+from ..errors import OrthoglideError
 from .geometry import LEGS, PROTOTYPE, Geometry
 from .urdf import generate_sidecar, generate_urdf
 

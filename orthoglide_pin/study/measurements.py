@@ -20,9 +20,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import OrthoglideError
-from .files import write_text_atomically
-from .gauges import READINGS
+from ..errors import OrthoglideError
+from ..files import write_text_atomically
+from ..machine.gauges import READINGS
 
 HEADER = ("reading", "value_mm")
 

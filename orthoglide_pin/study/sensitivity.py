@@ -7,7 +7,7 @@ Two Jacobians of the readings (12 rows, one column per parameter):
 * :class:`ReadingSensitivity`: the exact Jacobian of the *full* model at any geometry and
   for any parameter, by the implicit function theorem through the loop closures.
 
-How the exact one works: the sensitivity URDF (:func:`~orthoglide_pin.urdf.generate_urdf`
+How the exact one works: the sensitivity URDF (:func:`~orthoglide_pin.machine.urdf.generate_urdf`
 with ``sensitivity=True``) carries a zero-valued *virtual joint* wherever a parameter
 enters a placement, its axis the derivative of that placement. Pinocchio then gives the
 constraint Jacobian ``J_c = [J_p  J_v]`` (passive and virtual columns) and the frame
@@ -33,14 +33,14 @@ import numpy as np
 import pinocchio as pin
 import yaml
 
-from .closure import ClosureSolver
-from .errors import GeometryError
-from .gauges import READINGS, ExperimentDesign, observations_jacobian_from_midlines, paper_design, posture_tcp, reading_axes
-from .geometry import PARAMETERS, SIX_PARAMETERS, Geometry
-from .model import OrthoglideModel
-from .postures import posture_angle
-from .pss import PSSModel
-from .urdf import generate_sidecar, generate_urdf, virtual_joint_coefficients
+from ..errors import GeometryError
+from ..machine.closure import ClosureSolver
+from ..machine.gauges import READINGS, ExperimentDesign, observations_jacobian_from_midlines, paper_design, posture_tcp, reading_axes
+from ..machine.geometry import PARAMETERS, SIX_PARAMETERS, Geometry
+from ..machine.model import OrthoglideModel
+from ..machine.postures import posture_angle
+from ..machine.pss import PSSModel
+from ..machine.urdf import generate_sidecar, generate_urdf, virtual_joint_coefficients
 
 
 def analytic_jacobian(geometry: Geometry) -> np.ndarray:

@@ -22,7 +22,7 @@ from typing import NamedTuple
 import numpy as np
 import scipy.linalg
 
-from .geometry import parameter_unit
+from ..machine.geometry import parameter_unit
 
 #: Relative singular-value threshold for the numerical rank.
 RANK_TOLERANCE = 1e-9

@@ -5,7 +5,7 @@ deviation ``sigma``. A reading of eq. (11) is a difference with the same gauge's
 reading, so the two readings of one gauge (``xy+`` and ``xy-``) are correlated: their
 covariance is ``sigma^2`` and each variance ``2 sigma^2`` (eq. 14). In general the
 observations are ``C @ raw`` and their covariance ``sigma^2 C C^T``
-(:meth:`~orthoglide_pin.gauges.ExperimentDesign.noise_covariance`).
+(:meth:`~orthoglide_pin.machine.gauges.ExperimentDesign.noise_covariance`).
 
 Designs default to the paper's twelve readings (built for the prototype's limits; only
 which raw readings are shared matters here, not the strokes).
@@ -15,9 +15,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .errors import OrthoglideError
-from .gauges import ExperimentDesign, paper_design
-from .geometry import PROTOTYPE
+from ..errors import OrthoglideError
+from ..machine.gauges import ExperimentDesign, paper_design
+from ..machine.geometry import PROTOTYPE
 
 
 def check_sigma(sigma: float) -> None:

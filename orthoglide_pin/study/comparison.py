@@ -20,12 +20,12 @@ from typing import NamedTuple
 import numpy as np
 import pinocchio as pin
 
-from .closure import ClosureSolver
-from .gauges import full_model_readings, pss_readings
-from .geometry import ERROR_PARAMETERS, PROTOTYPE, Geometry, from_boundary, parameter_unit
-from .model import OrthoglideModel
-from .postures import POSTURES, commanded_actuators
-from .pss import PSSModel
+from ..machine.closure import ClosureSolver
+from ..machine.gauges import full_model_readings, pss_readings
+from ..machine.geometry import ERROR_PARAMETERS, PROTOTYPE, Geometry, from_boundary, parameter_unit
+from ..machine.model import OrthoglideModel
+from ..machine.postures import POSTURES, commanded_actuators
+from ..machine.pss import PSSModel
 
 #: Default magnitudes of the error parameters, in their boundary units.
 DEFAULT_MAGNITUDES = {"mm": (0.05, 0.1, 0.5), "deg": (0.05, 0.1, 0.5)}

@@ -17,11 +17,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..machine.gauges import READINGS
+from ..machine.geometry import PROTOTYPE, SIX_PARAMETERS, Geometry
+from ..machine.postures import posture_angle
 from .covariance import least_squares_covariance
-from .gauges import READINGS
-from .geometry import PROTOTYPE, SIX_PARAMETERS, Geometry
 from .paper_data import DIFFERENCES, difference_matrix, experiment_differences, experiment_readings, tables
-from .postures import posture_angle
 from .sensitivity import analytic_jacobian
 
 #: Parameter sets of Tables 2 and 3: name -> columns of eq. (11).

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import ActuatorRangeError, UnreachableError
+from ..errors import ActuatorRangeError, UnreachableError
 from .geometry import Geometry
 
 #: Smallest accepted |det| of the eq. (5) matrix, relative to L^3 (singularity guard).

@@ -23,7 +23,7 @@ from typing import Any
 
 import yaml
 
-from .errors import GeometryError
+from ..errors import GeometryError
 
 LEGS = ("x", "y", "z")
 

@@ -21,20 +21,29 @@ from pathlib import Path
 
 import numpy as np
 
-from .closure import ClosureSolver
-from .comparison import beyond_assumptions, six_parameter_agreement
-from .covariance import check_sigma, least_squares_covariance, sample_reading_noise
-from .errors import OrthoglideError
-from .gauges import READINGS, full_model_readings
-from .geometry import ERROR_PARAMETERS, PARAMETERS, SIX_PARAMETERS, Geometry, dump_geometry, from_boundary, parameter_unit, to_boundary
-from .identifiability import analyse, describe_direction, scale_to_boundary_units
-from .identification import identify_linear, identify_nonlinear
-from .model import OrthoglideModel
-from .paper_data import DIFFERENCES, difference_matrix, experiment_differences, experiment_readings
-from .postures import solve_postures, tcp_position
-from .pss import PSSModel
-from .reproduction import section_3_4, table1, table2_and_3
-from .sensitivity import ReadingSensitivity, analytic_jacobian, resolve_parameters
+from ..errors import OrthoglideError
+from ..machine.closure import ClosureSolver
+from ..machine.gauges import READINGS, full_model_readings
+from ..machine.geometry import (
+    ERROR_PARAMETERS,
+    PARAMETERS,
+    SIX_PARAMETERS,
+    Geometry,
+    dump_geometry,
+    from_boundary,
+    parameter_unit,
+    to_boundary,
+)
+from ..machine.model import OrthoglideModel
+from ..machine.postures import solve_postures, tcp_position
+from ..machine.pss import PSSModel
+from ..study.comparison import beyond_assumptions, six_parameter_agreement
+from ..study.covariance import check_sigma, least_squares_covariance, sample_reading_noise
+from ..study.identifiability import analyse, describe_direction, scale_to_boundary_units
+from ..study.identification import identify_linear, identify_nonlinear
+from ..study.paper_data import DIFFERENCES, difference_matrix, experiment_differences, experiment_readings
+from ..study.reproduction import section_3_4, table1, table2_and_3
+from ..study.sensitivity import ReadingSensitivity, analytic_jacobian, resolve_parameters
 
 
 @dataclass(frozen=True)
@@ -592,7 +601,7 @@ def _build(folder: Path, geometry: Geometry, sigma_mm: float, settings: ReportSe
     if settings.viewer:
 
         def page():
-            from .viewer import MeshcatServer, build_scene, static_page
+            from ..viewer import MeshcatServer, build_scene, static_page
 
             with MeshcatServer() as server:
                 build_scene(server.vis, geometry, animate=True)

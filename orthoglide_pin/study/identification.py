@@ -17,9 +17,9 @@ from typing import NamedTuple
 import numpy as np
 import scipy.optimize
 
-from .errors import OrthoglideError
-from .gauges import READINGS, full_model_readings, pss_readings, pss_readings_jacobian
-from .geometry import PROTOTYPE, SIX_PARAMETERS, Geometry
+from ..errors import OrthoglideError
+from ..machine.gauges import READINGS, full_model_readings, pss_readings, pss_readings_jacobian
+from ..machine.geometry import PROTOTYPE, SIX_PARAMETERS, Geometry
 from .identifiability import analyse, describe_direction, scale_to_boundary_units
 from .sensitivity import ReadingSensitivity, resolve_parameters
 

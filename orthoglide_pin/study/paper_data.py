@@ -1,7 +1,7 @@
 """The measured data of the reference (Tables 1-3), shipped as package data.
 
 Values are in mm, as printed. :func:`experiment_readings` gives the twelve readings of
-experiments 2 and 3 (Table 2) in :data:`~orthoglide_pin.gauges.READINGS` order;
+experiments 2 and 3 (Table 2) in :data:`~orthoglide_pin.machine.gauges.READINGS` order;
 experiment 1 was published only as the six differences ``xy = xy+ - xy-`` (Table 1),
 see :func:`experiment_differences`.
 """
@@ -14,8 +14,8 @@ from importlib import resources
 
 import numpy as np
 
-from .errors import OrthoglideError
-from .gauges import READINGS
+from ..errors import OrthoglideError
+from ..machine.gauges import READINGS
 
 #: The six differences of Table 1, ``<direction><leg>`` = ``+`` reading minus ``-`` reading.
 DIFFERENCES = ("xy", "xz", "yx", "yz", "zx", "zy")

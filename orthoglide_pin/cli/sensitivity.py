@@ -1,0 +1,90 @@
+"""``orthoglide sensitivity``: reading Jacobian, identifiability and estimate std."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+import numpy as np
+
+from .common import add_geometry, fixed, geometry_from_args
+
+
+def add_parser(subparsers) -> None:
+    """Register the ``sensitivity`` subcommand."""
+    parser = subparsers.add_parser("sensitivity", help="reading Jacobian, identifiability and estimate std")
+    add_geometry(parser)
+    parser.add_argument("--params", default="all", metavar="SET", help="all (default), rho, L, extended, or a comma list")
+    parser.add_argument("--sigma", type=float, default=0.01, metavar="MM", help="gauge noise std [mm] (default 0.01)")
+    parser.add_argument("--json", action="store_true", help="print one JSON object (lengths in mm)")
+    parser.set_defaults(handler=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..machine.gauges import READINGS
+    from ..machine.geometry import SIX_PARAMETERS, parameter_unit
+    from ..study.covariance import check_sigma, gls_covariance, least_squares_covariance
+    from ..study.identifiability import analyse, describe_direction, scale_to_boundary_units
+    from ..study.sensitivity import ReadingSensitivity, analytic_jacobian, resolve_parameters
+
+    geometry = geometry_from_args(args)
+    check_sigma(args.sigma)
+    names = resolve_parameters(args.params)
+    J_si = ReadingSensitivity(geometry).jacobian(names)
+    J = scale_to_boundary_units(J_si, names)  # mm per mm or per deg
+    info = analyse(J, names)
+    analytic = None
+    if all(n in SIX_PARAMETERS for n in names):
+        columns = [SIX_PARAMETERS.index(n) for n in names]
+        analytic = scale_to_boundary_units(analytic_jacobian(geometry)[:, columns], names)
+    std, std_gls = {}, {}
+    if info.identifiable:
+        sigma = args.sigma  # mm: J is in mm per boundary unit, so V is in boundary units squared
+        V = least_squares_covariance(J, sigma)
+        W = gls_covariance(J, sigma)
+        std = dict(zip(names, np.sqrt(np.diag(V)).tolist()))
+        std_gls = dict(zip(names, np.sqrt(np.diag(W)).tolist()))
+    report = {
+        "units": "mm",
+        "parameter_units": {n: parameter_unit(n) for n in names},
+        "readings": list(READINGS),
+        "parameters": list(names),
+        "jacobian_full": J.tolist(),
+        "jacobian_analytic": None if analytic is None else analytic.tolist(),
+        "max_difference_full_vs_analytic": None if analytic is None else float(np.max(np.abs(J - analytic))),
+        "singular_values": info.singular_values.tolist(),
+        "condition_number": info.condition_number if info.identifiable else None,
+        "condition_number_normalised": info.condition_number_normalised if info.identifiable else None,
+        "rank": info.rank,
+        "base_parameters": list(info.base_parameters),
+        "identifiable_combinations": [describe_direction(v, names) for v in info.identifiable_combinations],
+        "unidentifiable_directions": [describe_direction(v, names) for v in info.unidentifiable_directions],
+        "observability": info.observability,
+        "sigma_mm": args.sigma,
+        "std_mm": {n: v for n, v in std.items() if parameter_unit(n) == "mm"},
+        "std_deg": {n: v for n, v in std.items() if parameter_unit(n) == "deg"},
+        "std_gls": std_gls,
+    }
+    if args.json:
+        print(json.dumps(report, allow_nan=False))
+        return 0
+    print(f"Reading Jacobian of the full model [mm per mm or per deg], {len(names)} parameter(s)")
+    print("reading " + " ".join(f"{n[:11]:>11}" for n in names))
+    for name, row in zip(READINGS, J):
+        print(f"{name:7} " + " ".join(fixed(v, 11, 5) for v in row))
+    if analytic is not None:
+        print(f"eq. (11) analytic Jacobian: largest difference from the full model {report['max_difference_full_vs_analytic']:.2e}")
+    print(f"rank {info.rank} of {len(names)}; singular values " + " ".join(f"{v:.4g}" for v in info.singular_values))
+    if info.identifiable:
+        print(
+            f"condition number {info.condition_number:.4g} (mm/mm, mm/deg scaling), {info.condition_number_normalised:.4g} (unit columns)"
+        )
+        print(f"std of the estimates for sigma = {args.sigma:g} mm (eq. 12 with the correlated noise of eq. 14; GLS):")
+        for n in names:
+            unit = parameter_unit(n)
+            print(f"  {n:22} {std[n]:10.4f} {unit}   GLS {std_gls[n]:10.4f} {unit}")
+    else:
+        print("not identifiable; unidentifiable directions:")
+        for text in report["unidentifiable_directions"]:
+            print(f"  {text}")
+    return 0

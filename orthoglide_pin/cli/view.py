@@ -1,0 +1,70 @@
+"""``orthoglide view``: show the mechanism, the gauges and the sensitivity in meshcat."""
+
+from __future__ import annotations
+
+import argparse
+import os
+
+from ..errors import OrthoglideError
+from .common import add_geometry, geometry_from_args
+
+
+def add_parser(subparsers) -> None:
+    """Register the ``view`` subcommand."""
+    parser = subparsers.add_parser("view", help="show the mechanism, the gauges and the sensitivity in meshcat")
+    add_geometry(parser)
+    shown = parser.add_mutually_exclusive_group()
+    shown.add_argument("--posture", default="XMax", help="posture to show (default XMax)")
+    shown.add_argument("--animate", action="store_true", help="animate the experiment's posture sequence")
+    parser.add_argument("--param", default=None, metavar="NAME", help="parameter whose sensitivity to show")
+    parser.add_argument("--exaggerate", type=float, default=5.0, metavar="K", help="deformed mechanism: K mm or K deg added (default 5)")
+    parser.add_argument("--html", metavar="FILE", help="write a self-contained static page instead of serving")
+    parser.add_argument("--force", action="store_true", help="overwrite an existing --html file")
+    parser.set_defaults(handler=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    import signal
+    import time
+    from pathlib import Path
+
+    geometry = geometry_from_args(args)
+    target = Path(args.html) if args.html else None
+    if target is not None:
+        # Refuse before any server starts: nothing to clean up, nothing clobbered.
+        if target.exists() and not args.force:
+            raise OrthoglideError(f"refusing to overwrite {target} (use --force)")
+        folder = target.parent if str(target.parent) else Path(".")
+        if not folder.is_dir() or not os.access(folder, os.W_OK):
+            raise OrthoglideError(f"cannot write {target}: folder {folder} is missing or not writable")
+    from ..files import write_text_atomically
+    from ..viewer import MeshcatServer, build_scene, check_scene_arguments, static_page
+
+    check_scene_arguments(geometry, args.posture, args.animate, args.param, args.exaggerate)
+    with MeshcatServer() as server:
+        info = build_scene(
+            server.vis, geometry, posture=args.posture, animate=args.animate, parameter=args.param, exaggerate=args.exaggerate
+        )
+        if info.arrow_caption:
+            print(info.arrow_caption)
+        if target is not None:
+            html = static_page(server.vis, info.arrow_caption)
+            write_text_atomically(target, html, force=args.force)
+            print(f"wrote {target} ({len(html) / 1e6:.1f} MB, opens without a server)")
+            return 0
+
+        def stop(signum, frame):  # also where SIGINT was inherited as ignored (background jobs, CI)
+            raise KeyboardInterrupt
+
+        previous = {s: signal.signal(s, stop) for s in (signal.SIGINT, signal.SIGTERM)}
+        try:
+            # Announced only once Ctrl-C is handled, so that an early one still shuts down cleanly.
+            print(f"meshcat scene at {server.url} (posture: {info.posture}); Ctrl-C to stop", flush=True)
+            while True:
+                time.sleep(3600)
+        except KeyboardInterrupt:
+            print("stopping the meshcat server")
+        finally:
+            for s, handler in previous.items():
+                signal.signal(s, handler)
+    return 0

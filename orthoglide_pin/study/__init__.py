@@ -1,0 +1,3 @@
+"""The calibration study on a machine: sensitivity, identifiability, covariance, identification,
+model comparison, the paper's data and its reproduction, readings files.
+"""
