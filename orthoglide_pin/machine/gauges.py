@@ -18,7 +18,9 @@ Every raw reading carries independent gauge noise; observations sharing a raw re
 gives eq. (14) for the paper's design.
 
 Postures are commanded as the control software does: the nominal inverse kinematics of a
-TCP moved by ``stroke`` along the leg's axis (Zero: ``stroke = 0``).
+commanded TCP (a posture is keyed by that TCP, a tuple in m; Zero is the origin). The
+paper's postures move the TCP by a ``stroke`` along one leg's axis (:func:`stroke_tcp`);
+a general protocol (:mod:`orthoglide_pin.study.protocol`) may command any TCP.
 """
 
 from __future__ import annotations
@@ -46,13 +48,13 @@ class Crossing(NamedTuple):
     Attributes:
         leg: World axis of the observed leg (0, 1, 2 for X, Y, Z).
         direction: World axis the gauge measures along (not ``leg``).
-        stroke: Nominal TCP displacement along the leg's axis at the posture [m].
+        tcp: Commanded TCP of the posture, (x, y, z) [m] (the nominal machine reaches it).
         fraction: Where the gauge stands along the leg at Zero (0 at B_i, 1 at C_i).
     """
 
     leg: int
     direction: int
-    stroke: float
+    tcp: tuple[float, float, float]
     fraction: float = 0.5
 
 
@@ -93,11 +95,11 @@ class ExperimentDesign:
         return C
 
     @cached_property
-    def postures(self) -> tuple[tuple[int, float], ...]:
-        """Postures to visit, as (leg axis, stroke); the Zero posture is (0, 0.0)."""
-        keys: dict[tuple[int, float], None] = {(0, 0.0): None}
+    def postures(self) -> tuple[tuple[float, float, float], ...]:
+        """Postures to visit, as commanded TCPs [m]; the first is Zero, :data:`ZERO`."""
+        keys: dict[tuple[float, float, float], None] = {ZERO: None}
         for c in self.crossings:
-            keys.setdefault(posture_key(c.leg, c.stroke), None)
+            keys.setdefault(c.tcp, None)
         return tuple(keys)
 
     def noise_covariance(self, sigma: float = 1.0) -> np.ndarray:
@@ -109,21 +111,31 @@ class ExperimentDesign:
         return ExperimentDesign(self.observations + other.observations)
 
 
-def posture_key(leg: int, stroke: float) -> tuple[int, float]:
-    """A posture as (leg axis, stroke), with one shared key (0, 0.0) for Zero."""
-    return (0, 0.0) if stroke == 0.0 else (leg, float(stroke))
+#: The Zero posture's key: the commanded TCP at the origin [m].
+ZERO = (0.0, 0.0, 0.0)
 
 
-def posture_tcp(key: tuple[int, float]) -> np.ndarray:
-    """Nominal TCP [m] of a posture key."""
-    p = np.zeros(3)
-    p[key[0]] = key[1]
-    return p
+def stroke_tcp(leg: int, stroke: float) -> tuple[float, float, float]:
+    """The posture key (commanded TCP [m]) of a TCP moved by ``stroke`` [m] along a leg's axis."""
+    p = [0.0, 0.0, 0.0]
+    p[leg] = float(stroke)
+    return (p[0], p[1], p[2])
+
+
+def posture_tcp(key: tuple[float, float, float]) -> np.ndarray:
+    """Nominal TCP [m] of a posture key, as an array."""
+    return np.array(key, dtype=float)
+
+
+def gauge_reading(name: str, leg: int, direction: int, tcp, fraction: float = 0.5) -> Observation:
+    """A gauge's reading at the posture of commanded TCP ``tcp`` [m] minus its reading at Zero."""
+    key = tuple(float(v) for v in tcp)
+    return Observation(name, ((Crossing(leg, direction, key, fraction), 1.0), (Crossing(leg, direction, ZERO, fraction), -1.0)))
 
 
 def relative_reading(name: str, leg: int, direction: int, stroke: float, fraction: float = 0.5) -> Observation:
     """A gauge's reading at ``stroke`` minus its reading at Zero (the paper's kind)."""
-    return Observation(name, ((Crossing(leg, direction, stroke, fraction), 1.0), (Crossing(leg, direction, 0.0, fraction), -1.0)))
+    return gauge_reading(name, leg, direction, stroke_tcp(leg, stroke), fraction)
 
 
 def paper_design(geometry: Geometry, fraction: float = 0.5) -> ExperimentDesign:
@@ -171,7 +183,8 @@ def two_gauge_design(
         for label, stroke in (("Zero", 0.0), ("Max", geometry.rho_max), ("Min", geometry.rho_min)):
             posture = "Zero" if stroke == 0.0 else f"{'XYZ'[leg]}{label}"
             name = f"{'xyz'[direction]}{'xyz'[leg]}|{posture}"
-            out.append(Observation(name, ((Crossing(leg, direction, stroke, f2), 1.0), (Crossing(leg, direction, stroke, f1), -1.0))))
+            key = stroke_tcp(leg, stroke)
+            out.append(Observation(name, ((Crossing(leg, direction, key, f2), 1.0), (Crossing(leg, direction, key, f1), -1.0))))
     return ExperimentDesign(tuple(out))
 
 
@@ -206,9 +219,9 @@ Midlines = dict
 def _crossing_values(design: ExperimentDesign, midlines: Midlines) -> np.ndarray:
     values = []
     for c in design.crossings:
-        B0, C0 = midlines[(0, 0.0)][c.leg]
+        B0, C0 = midlines[ZERO][c.leg]
         gauge = B0 + c.fraction * (C0 - B0)
-        B, C = midlines[posture_key(c.leg, c.stroke)][c.leg]
+        B, C = midlines[c.tcp][c.leg]
         values.append(midline_crossing(B, C, c.leg, gauge[c.leg])[c.direction])
     return np.array(values)
 
@@ -216,8 +229,8 @@ def _crossing_values(design: ExperimentDesign, midlines: Midlines) -> np.ndarray
 def _crossing_jacobian(design: ExperimentDesign, midlines: Midlines) -> np.ndarray:
     rows = []
     for c in design.crossings:
-        B0, dB0, C0, dC0 = midlines[(0, 0.0)][c.leg]
-        B, dB, C, dC = midlines[posture_key(c.leg, c.stroke)][c.leg]
+        B0, dB0, C0, dC0 = midlines[ZERO][c.leg]
+        B, dB, C, dC = midlines[c.tcp][c.leg]
         a, d = c.leg, c.direction
         g = B0 + c.fraction * (C0 - B0)
         dg = dB0 + c.fraction * (dC0 - dB0)
@@ -367,8 +380,8 @@ def bar_surface_readings(geometry: Geometry, radius: float, solver: ClosureSolve
     for name in READINGS:
         leg, direction = reading_axes(name)
         e = np.eye(3)[direction]
-        gauge, axis0 = bars[(0, 0.0)][leg]
+        gauge, axis0 = bars[ZERO][leg]
         stroke = geometry.rho_max if name.endswith("+") else geometry.rho_min
-        point, axis = bars[posture_key(leg, stroke)][leg]
+        point, axis = bars[stroke_tcp(leg, stroke)][leg]
         out.append(bar_contact(gauge, e, point, axis, radius) - bar_contact(gauge, e, gauge, axis0, radius))
     return np.array(out)
