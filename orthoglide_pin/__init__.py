@@ -3,6 +3,7 @@
 The main objects:
 
 * :class:`~orthoglide_pin.machine.geometry.Geometry` and :data:`~orthoglide_pin.machine.geometry.PROTOTYPE`;
+* :class:`~orthoglide_pin.machine.machine.Machine`: one machine, built once from a geometry, updated in place;
 * :class:`~orthoglide_pin.machine.model.OrthoglideModel`: the Pinocchio tree and its loop closures;
 * :class:`~orthoglide_pin.machine.closure.ClosureSolver`: the closed-chain solver;
 * :class:`~orthoglide_pin.machine.pss.PSSModel`: the paper's simplified model;
@@ -18,6 +19,7 @@ from .errors import (
 )
 from .machine.closure import ClosureResult, ClosureSolver
 from .machine.geometry import PROTOTYPE, Geometry, dump_geometry, load_geometry
+from .machine.machine import Machine
 from .machine.model import OrthoglideModel
 from .machine.postures import POSTURES, commanded_actuators, solve_postures
 from .machine.pss import PSSModel
@@ -33,6 +35,7 @@ __all__ = [
     "ClosureSolver",
     "Geometry",
     "GeometryError",
+    "Machine",
     "OrthoglideError",
     "OrthoglideModel",
     "PSSModel",

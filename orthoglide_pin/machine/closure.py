@@ -78,9 +78,7 @@ class ClosureSolver:
         self.data = self.model.createData()
         self.tolerance = tolerance
         self.max_iterations = max_iterations
-        geometry = omodel.geometry
-        self.angle_weight = angle_weight if angle_weight is not None else (geometry.d if geometry else 0.08)
-        self.pss = PSSModel.from_geometry(geometry) if geometry is not None else None
+        self._given_angle_weight = angle_weight
         self.cdatas = [c.createData() for c in omodel.constraints]
         sizes = [c.residualSize() for c in omodel.constraints]
         self.slices = []
@@ -93,6 +91,19 @@ class ClosureSolver:
         self._guess = np.zeros(self.model.nq)
         self._leg_base = [int(k) for k in omodel.actuated]
         self._pairs = list(zip(omodel.constraints, self.cdatas))
+        self.geometry_changed()
+
+    def geometry_changed(self) -> None:
+        """Re-read the model's geometry: PSS warm start, angle weight and row weights.
+
+        Call after the model's geometry changed in place (see
+        :class:`~orthoglide_pin.machine.machine.Machine`); the constraint models must
+        already hold the new placements.
+        """
+        geometry = self.omodel.geometry
+        given = self._given_angle_weight
+        self.angle_weight = given if given is not None else (geometry.d if geometry else 0.08)
+        self.pss = PSSModel.from_geometry(geometry) if geometry is not None else None
         # Rows in metres: the weld rotation rows are multiplied by the angle weight.
         self._row_weights = np.ones(self.n_rows)
         for rows, weld in zip(self.slices, self._weld):

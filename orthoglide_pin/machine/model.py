@@ -49,9 +49,15 @@ class OrthoglideModel:
     frame_ids: dict[str, int] = field(default_factory=dict)
 
     @classmethod
-    def from_geometry(cls, geometry: Geometry = PROTOTYPE) -> OrthoglideModel:
-        """Generate the URDF and sidecar for ``geometry`` in memory and load them."""
-        return cls._load(generate_urdf(geometry), yaml.safe_load(generate_sidecar()), geometry)
+    def from_geometry(cls, geometry: Geometry = PROTOTYPE, visuals: bool = True) -> OrthoglideModel:
+        """Generate the URDF and sidecar for ``geometry`` in memory and load them.
+
+        Args:
+            geometry: The geometry.
+            visuals: Also build the visual geometry (only a viewer needs it); without,
+                ``visual_model`` is empty.
+        """
+        return cls._load(generate_urdf(geometry), yaml.safe_load(generate_sidecar()), geometry, visuals)
 
     @classmethod
     def from_files(cls, urdf_path: str | Path, sidecar_path: str | Path) -> OrthoglideModel:
@@ -61,9 +67,9 @@ class OrthoglideModel:
         return cls._load(urdf_text, sidecar, None)
 
     @classmethod
-    def _load(cls, urdf_text: str, sidecar: dict, geometry: Geometry | None) -> OrthoglideModel:
+    def _load(cls, urdf_text: str, sidecar: dict, geometry: Geometry | None, visuals: bool = True) -> OrthoglideModel:
         model = pin.buildModelFromXML(urdf_text)
-        visual_model = pin.buildGeomFromUrdfString(model, urdf_text, pin.GeometryType.VISUAL)
+        visual_model = pin.buildGeomFromUrdfString(model, urdf_text, pin.GeometryType.VISUAL) if visuals else pin.GeometryModel()
         return cls.from_pinocchio(model, visual_model, sidecar, geometry)
 
     @classmethod

@@ -1,0 +1,245 @@
+"""One Orthoglide: the object that owns its models, built once from a geometry.
+
+A :class:`Machine` owns the closed-chain Pinocchio model (built once, from the URDF of
+its first geometry, without visual geometry), the closure solver, the PSS models of the
+actual and of the nominal geometry, and the gauge design of the paper; it caches the
+solved postures and the simulated readings.
+
+Changing the geometry (:meth:`Machine.set_geometry`, :meth:`Machine.set_parameters`)
+does not parse a URDF again: the new joint placements, fixed-frame placements, merged
+link inertias, actuator limits and constraint anchors are written into the existing
+``pin.Model`` (see :mod:`orthoglide_pin.machine.placements`), and every cache is
+dropped. ``tests/test_machine.py`` checks the updated model against one parsed from the
+regenerated URDF.
+
+Study code keeps what it derives from the machine in :meth:`Machine.memo` (for example
+the reading sensitivity), which is dropped with the other caches when the geometry
+changes.
+"""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+import yaml
+
+from ..errors import GeometryError, OrthoglideError
+from .closure import ClosureSolver
+from .gauges import ExperimentDesign, GaugeExperiment, full_model_readings, paper_design
+from .geometry import PARAMETERS, PROTOTYPE, Geometry
+from .model import OrthoglideModel
+from .placements import tree_placements
+from .postures import POSTURES, PostureSolution, solve_postures
+from .pss import PSSModel
+from .urdf import actuated_joints, generate_sidecar, generate_urdf
+
+
+class Machine:
+    """An Orthoglide built once from a geometry; its geometry can change in place.
+
+    Args:
+        geometry: The geometry (SI units).
+
+    Attributes:
+        omodel: The closed-chain model (its ``visual_model`` is empty: see
+            :meth:`visual_model`).
+        model: The Pinocchio model (``omodel.model``).
+        solver: The closure solver of ``omodel``.
+    """
+
+    def __init__(self, geometry: Geometry = PROTOTYPE) -> None:
+        if not isinstance(geometry, Geometry):
+            raise GeometryError(f"a Machine is built from a Geometry, got {type(geometry).__name__}")
+        urdf_text = generate_urdf(geometry)
+        self.omodel = OrthoglideModel._load(urdf_text, yaml.safe_load(generate_sidecar()), geometry, visuals=False)
+        self.model = self.omodel.model
+        self.solver = ClosureSolver(self.omodel)
+        self._link_inertias = _link_inertias(urdf_text)
+        self._actuator_q = [self.model.joints[self.model.getJointId(n)].idx_q for n in actuated_joints()]
+        self._geometry = geometry
+        self._memo: dict[Any, Any] = {}
+        self._check_placements_cover_model()
+
+    # ---- geometry ----------------------------------------------------------
+    @property
+    def geometry(self) -> Geometry:
+        """The current geometry."""
+        return self._geometry
+
+    def set_geometry(self, geometry: Geometry) -> None:
+        """Make this machine the machine of ``geometry``, in place (no URDF parsing).
+
+        Raises:
+            GeometryError: ``geometry`` is not a :class:`Geometry`.
+        """
+        if not isinstance(geometry, Geometry):
+            raise GeometryError(f"expected a Geometry, got {type(geometry).__name__}")
+        if geometry == self._geometry:
+            return
+        self._write_placements(geometry)
+        self._geometry = geometry
+        self.omodel.geometry = geometry
+        self.solver.geometry_changed()
+        self._memo.clear()
+
+    def parameter_vector(self, names: Sequence[str] = tuple(PARAMETERS)) -> np.ndarray:
+        """Values of named parameters of the current geometry (SI: m, rad)."""
+        return np.array([self._geometry.parameter(n) for n in names])
+
+    def set_parameters(self, values: Sequence[float] | np.ndarray, names: Sequence[str] = tuple(PARAMETERS)) -> None:
+        """Set named parameters (absolute values, SI: m, rad) and update in place.
+
+        Args:
+            values: One finite value per name.
+            names: Parameter names (default: every parameter of
+                :data:`~orthoglide_pin.machine.geometry.PARAMETERS`, in that order).
+
+        Raises:
+            GeometryError: wrong length, non-finite values, unknown names, or a
+                geometry that the values make invalid.
+        """
+        values = check_parameter_vector(values, names)
+        geometry = self._geometry
+        for name, value in zip(names, values.tolist()):
+            geometry = geometry.with_parameter(name, value)
+        self.set_geometry(geometry)
+
+    # ---- derived objects, built on first use ----------------------------------
+    def memo(self, key: Any, build: Callable[[], Any]) -> Any:
+        """``build()`` once per geometry: cached under ``key`` until the geometry changes."""
+        try:
+            return self._memo[key]
+        except KeyError:
+            value = self._memo[key] = build()
+            return value
+
+    @property
+    def pss(self) -> PSSModel:
+        """The PSS model of the current geometry (its six parameters)."""
+        return self.solver.pss  # type: ignore[return-value]
+
+    @property
+    def nominal_pss(self) -> PSSModel:
+        """The PSS model of the nominal geometry: what the control software commands with."""
+        return self.memo("nominal_pss", lambda: PSSModel.from_geometry(self._geometry.nominal()))
+
+    @property
+    def design(self) -> ExperimentDesign:
+        """The paper's twelve readings for this geometry's actuator limits."""
+        return self.memo("design", lambda: paper_design(self._geometry))
+
+    def visual_model(self) -> pin.GeometryModel:
+        """Visual geometry of the current geometry, for a viewer (built on first call)."""
+        return self.memo(
+            "visual_model", lambda: pin.buildGeomFromUrdfString(self.model, generate_urdf(self._geometry), pin.GeometryType.VISUAL)
+        )
+
+    def postures(self, names: tuple[str, ...] = POSTURES) -> list[PostureSolution]:
+        """The calibration postures solved with the full model (cached)."""
+        return self.memo(("postures", names), lambda: solve_postures(self._geometry, names, self.solver))
+
+    def readings(self, design: ExperimentDesign | None = None) -> GaugeExperiment:
+        """Observations of a design (default: the paper's twelve) by the full model (cached)."""
+        design = design or self.design
+        return self.memo(("readings", design), lambda: full_model_readings(self._geometry, self.solver, design))
+
+    # ---- in-place update ---------------------------------------------------------
+    def _write_placements(self, geometry: Geometry) -> None:
+        model = self.model
+        placements = tree_placements(geometry)
+        for name, placement in placements.joints.items():
+            model.jointPlacements[model.getJointId(name)] = placement
+        # Frames come after their parent frame: compose fixed-joint origins in order.
+        frames = model.frames
+        for k in range(1, len(frames)):
+            frame = frames[k]
+            parent = frames[frame.parentFrame]
+            if frame.type == pin.FrameType.FIXED_JOINT:
+                frame.placement = parent.placement * placements.fixed[frame.name]
+            elif frame.type == pin.FrameType.BODY and parent.type == pin.FrameType.FIXED_JOINT:
+                frame.placement = parent.placement
+            else:
+                continue
+            frames[k] = frame
+        self._write_inertias()
+        for q in self._actuator_q:
+            model.lowerPositionLimit[q] = geometry.rho_min
+            model.upperPositionLimit[q] = geometry.rho_max
+        for cm, name in zip(self.omodel.constraints, self.omodel.constraint_names):
+            first, second = (frames[self.omodel.frame_id(n)] for n in name.split("~"))
+            cm.joint1_placement = first.placement
+            cm.joint2_placement = second.placement
+
+    def _write_inertias(self) -> None:
+        # A link on a fixed joint is merged into its parent joint's body at the frame's
+        # placement, as Pinocchio's URDF parser does.
+        model = self.model
+        totals = [pin.Inertia.Zero() for _ in range(model.njoints)]
+        for frame in model.frames:
+            if frame.type == pin.FrameType.BODY and frame.name in self._link_inertias:
+                totals[frame.parentJoint] += frame.placement.act(self._link_inertias[frame.name])
+        for j in range(1, model.njoints):
+            model.inertias[j] = totals[j]
+
+    def _check_placements_cover_model(self) -> None:
+        placements = tree_placements(self._geometry)
+        model = self.model
+        moving = {model.names[j] for j in range(1, model.njoints)}
+        fixed = {f.name for f in model.frames[1:] if f.type == pin.FrameType.FIXED_JOINT}
+        if moving != set(placements.joints) or fixed != set(placements.fixed):
+            missing = sorted((moving - set(placements.joints)) | (fixed - set(placements.fixed)))
+            raise OrthoglideError(f"machine placements and URDF disagree on the joints: {', '.join(missing) or 'extra placements'}")
+
+
+def check_parameter_vector(values: Sequence[float] | np.ndarray, names: Sequence[str]) -> np.ndarray:
+    """A parameter vector as a float array of one finite value per name, or a clear error.
+
+    Raises:
+        GeometryError: unknown names, wrong length or shape, non-numeric or non-finite values.
+    """
+    unknown = [n for n in names if n not in PARAMETERS]
+    if unknown:
+        raise GeometryError(f"unknown parameter(s) {', '.join(unknown)}; known: {', '.join(PARAMETERS)}")
+    try:
+        array = np.asarray(values, dtype=float)
+    except (TypeError, ValueError):
+        raise GeometryError("a parameter vector must hold numbers") from None
+    if array.shape != (len(names),):
+        raise GeometryError(f"a parameter vector of {len(names)} values (one per name) was expected, got shape {array.shape}")
+    bad = [n for n, v in zip(names, array.tolist()) if not math.isfinite(v)]
+    if bad:
+        raise GeometryError(f"non-finite value(s) for parameter(s) {', '.join(bad)}")
+    return array
+
+
+def _link_inertias(urdf_text: str) -> dict[str, pin.Inertia]:
+    """Inertia of every link with an ``<inertial>``, in the link's frame (as Pinocchio reads it)."""
+    out = {}
+    for link in ET.fromstring(urdf_text).iter("link"):
+        inertial = link.find("inertial")
+        if inertial is None:
+            continue
+        mass = float(inertial.find("mass").get("value"))  # type: ignore[union-attr]
+        origin = inertial.find("origin")
+        xyz = np.zeros(3) if origin is None else np.array([float(v) for v in origin.get("xyz", "0 0 0").split()])
+        rpy = np.zeros(3) if origin is None else np.array([float(v) for v in origin.get("rpy", "0 0 0").split()])
+        t = inertial.find("inertia")
+        value = {k: float(t.get(k, 0.0)) for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")}  # type: ignore[union-attr]
+        tensor = np.array(
+            [
+                [value["ixx"], value["ixy"], value["ixz"]],
+                [value["ixy"], value["iyy"], value["iyz"]],
+                [value["ixz"], value["iyz"], value["izz"]],
+            ]
+        )
+        placement = pin.SE3(pin.rpy.rpyToMatrix(rpy), xyz)
+        out[link.get("name")] = placement.act(pin.Inertia(mass, np.zeros(3), tensor))
+    return out
+
+
+__all__ = ["Machine", "check_parameter_vector"]
