@@ -1,0 +1,54 @@
+"""The section interface of the report: what a section receives and what it returns.
+
+See :mod:`orthoglide_pin.report.sections` for how to write one.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, NamedTuple
+
+from ..machine.geometry import Geometry
+
+
+class Section(NamedTuple):
+    """One section of the report, as a section function returns it.
+
+    Attributes:
+        title: Heading without its number (the report numbers the sections in order).
+        markdown: Body in Markdown (CommonMark plus pipe tables), without the heading;
+            build it with :mod:`orthoglide_pin.report.markdown`.
+        data: Entries of ``report.json`` (top-level keys, unique across sections; JSON-able,
+            numpy values allowed); every key or value names its unit (``..._mm``, ``"unit"``).
+        figures: File names of the figures the section wrote into ``context.folder``.
+        seconds: Wall-clock time of the section [s]; filled in by the report, which times
+            every section (a section leaves the default).
+    """
+
+    title: str
+    markdown: str
+    data: dict[str, Any]
+    figures: tuple[str, ...] = ()
+    seconds: float = 0.0
+
+
+@dataclass(frozen=True)
+class ReportContext:
+    """What the sections of one report share (built once by the report, read by every section).
+
+    Attributes:
+        geometry: The geometry studied (SI inside).
+        sigma_mm: Gauge noise standard deviation [mm], already checked.
+        folder: Folder the report is being written into; sections write their figures here.
+        geometry_source: Where the geometry came from, for the text (file name or
+            ``"built-in prototype"``).
+
+    What several sections need and is expensive to build (the machine object, with its
+    Pinocchio model) belongs here, built once, rather than rebuilt in each section.
+    """
+
+    geometry: Geometry
+    sigma_mm: float
+    folder: Path
+    geometry_source: str = "built-in prototype"

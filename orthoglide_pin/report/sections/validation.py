@@ -1,0 +1,101 @@
+"""Report section: model validation, full model against the PSS model.
+
+Six parameters only (the models must agree), one error parameter beyond the paper's
+assumptions at a time, and the maps of the TCP difference over a workspace slice.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ...errors import OrthoglideError
+from ...machine.closure import ClosureSolver
+from ...machine.geometry import Geometry, from_boundary
+from ...machine.model import OrthoglideModel
+from ...machine.postures import tcp_position
+from ...machine.pss import PSSModel
+from ...study.comparison import beyond_assumptions, six_parameter_agreement
+from .. import markdown as md
+from .. import plots
+from ..section import ReportContext, Section
+from ..settings import ReportSettings
+
+#: Error parameter of the second workspace map, and its value added [deg].
+MAP_TILT = "axis_tilt_x_a"
+MAP_TILT_DEG = 0.1
+
+EFFECT_HEADER = (
+    "parameter",
+    "magnitude",
+    "max TCP difference [mm]",
+    "platform orientation [mrad]",
+    "closure residual [mm]",
+    "max reading change [mm]",
+)
+
+
+def workspace_maps(geometry: Geometry, points: int) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """Full-vs-PSS TCP distance [mm] over the z = 0 slice, nominal commands.
+
+    Returns:
+        The grid (``points`` values per axis, TCP x and y) [mm], and per map title a
+        ``points x points`` array indexed ``[y, x]`` [mm], NaN outside the actuator limits.
+    """
+    xs = np.linspace(geometry.rho_min, geometry.rho_max, points)
+    tilted = geometry.with_parameter(MAP_TILT, geometry.parameter(MAP_TILT) + from_boundary(MAP_TILT, MAP_TILT_DEG))
+    nominal = PSSModel.from_geometry(geometry.nominal())
+    pss = PSSModel.from_geometry(geometry)
+    maps = {}
+    for title, g in (("six parameters of this geometry", geometry), (f"with {MAP_TILT} + {MAP_TILT_DEG:g} deg", tilted)):
+        solver = ClosureSolver(OrthoglideModel.from_geometry(g))
+        data = solver.omodel.model.createData()
+        values = np.full((points, points), np.nan)  # NaN: outside the actuator limits
+        for i, y in enumerate(xs):
+            for j, x in enumerate(xs):
+                try:
+                    rho = nominal.inverse_kinematics(np.array([x, y, 0.0]))
+                except OrthoglideError:
+                    continue
+                q = solver.solve(rho).q
+                values[i, j] = np.linalg.norm(tcp_position(solver.omodel, data, q) - pss.direct_kinematics(rho)) * 1e3
+        maps[title] = values
+    return xs * 1e3, maps
+
+
+def section(context: ReportContext, settings: ReportSettings) -> Section:
+    """Six-parameter agreement, error effects at 0.1 mm or 0.1 deg, workspace maps."""
+    geometry = context.geometry
+    six = six_parameter_agreement(geometry, samples=settings.samples, seed=settings.seed, grid=settings.grid)
+    effects = beyond_assumptions(geometry.nominal_with(drho=geometry.drho, dL=geometry.dL), grid=settings.grid)
+    s6 = {**six.to_mm(), "geometries": settings.samples + 1}
+    effect_records = [e.to_mm() for e in effects]
+    xs_mm, maps = workspace_maps(geometry, settings.workspace_grid)
+    figure = "workspace_difference.png"
+    plots.workspace_difference(xs_mm, xs_mm, maps, context.folder / figure)
+    rows = [
+        [
+            r["parameter"],
+            f"{r['magnitude']:g} {r['unit']}",
+            r["max_tcp_difference_mm"],
+            r["max_orientation_error_mrad"],
+            r["closure_residual_mm"],
+            r["max_reading_change_mm"],
+        ]
+        for r in effect_records
+        if r["magnitude"] == 0.1
+    ]
+    text = md.join(
+        f"Six parameters only ({s6['geometries']} geometries, {s6['postures']} postures, grid {settings.grid}^3 of the actuator box "
+        f"plus the seven postures): the full model equals the PSS model to {s6['max_tcp_difference_mm']:.2g} mm (TCP), "
+        f"{s6['max_orientation_error_mrad']:.2g} mrad (platform), {s6['max_reading_difference_mm']:.2g} mm (readings); "
+        f"largest closure residual {s6['max_closure_residual_mm']:.2g} mm.",
+        "One error parameter beyond the paper's assumptions at a time (full model minus PSS prediction), at 0.1 mm or 0.1 deg:",
+        md.table(EFFECT_HEADER, rows),
+        md.image(figure, "Full-vs-PSS TCP difference over the z = 0 slice of the workspace (nominal commands), log10 mm"),
+    )
+    data = {
+        "six_parameters": s6,
+        "beyond_assumptions": effect_records,
+        "workspace_difference_mm": {k: {"max": float(np.nanmax(v)), "grid_mm": xs_mm.tolist()} for k, v in maps.items()},
+    }
+    return Section("Model validation", text, data, (figure,))

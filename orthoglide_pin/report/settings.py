@@ -1,0 +1,32 @@
+"""How much work ``orthoglide report`` does: the settings every section receives."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class ReportSettings:
+    """How much work the report does (the defaults take about a minute on 2 cores).
+
+    A section that needs a setting of its own adds a field here, with a default.
+
+    Attributes:
+        samples: Random six-parameter geometries of the model validation.
+        grid: Actuator values per axis of the model-validation grid.
+        workspace_grid: Points per axis of the TCP-difference maps.
+        monte_carlo_trials: Simulated noisy experiments of the Monte Carlo check.
+        seed: Seed of every random draw of the report.
+        viewer: Write the meshcat page of the postures (starts a meshcat server).
+    """
+
+    samples: int = 20
+    grid: int = 4
+    workspace_grid: int = 33
+    monte_carlo_trials: int = 1000
+    seed: int = 0
+    viewer: bool = True
+
+
+#: Reduced settings: the whole report in a few seconds (tests, ``orthoglide report --quick``).
+QUICK = ReportSettings(samples=2, grid=2, workspace_grid=5, monte_carlo_trials=40, viewer=False)
