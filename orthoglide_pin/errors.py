@@ -34,3 +34,7 @@ class ClosureError(OrthoglideError, RuntimeError):
         super().__init__(message)
         self.residual_m = residual_m
         self.tolerance_m = tolerance_m
+
+
+class ModelFileError(OrthoglideError, ValueError):
+    """A robot description is invalid: URDF, Extended-URDF sidecar, or a mesh it names."""

@@ -18,6 +18,7 @@ import numpy as np
 import pinocchio as pin
 import yaml
 
+from ..closedchain.loader import ClosedChain, build_constraint, closed_chain_from_model, parse_sidecar
 from ..errors import OrthoglideError
 from .geometry import LEGS, PROTOTYPE, Geometry
 from .urdf import generate_sidecar, generate_urdf
@@ -36,6 +37,8 @@ class OrthoglideModel:
         constraint_names: ``"frame1~frame2"`` per constraint.
         actuated: q indices of the actuated joints (x, y, z).
         passive: q indices of every other joint, ascending.
+        frame_ids: Frame index by name.
+        chain: The generic closed chain this model wraps.
     """
 
     geometry: Geometry | None
@@ -47,6 +50,7 @@ class OrthoglideModel:
     actuated: np.ndarray
     passive: np.ndarray
     frame_ids: dict[str, int] = field(default_factory=dict)
+    chain: ClosedChain | None = None
 
     @classmethod
     def from_geometry(cls, geometry: Geometry = PROTOTYPE, visuals: bool = True) -> OrthoglideModel:
@@ -76,21 +80,27 @@ class OrthoglideModel:
     def from_pinocchio(
         cls, model: pin.Model, visual_model: pin.GeometryModel, sidecar: dict, geometry: Geometry | None = None
     ) -> OrthoglideModel:
-        """Wrap any Pinocchio model of 1-DOF joints with loops given as a sidecar mapping.
+        """Wrap a Pinocchio model with loops given as a sidecar mapping (generic core).
 
         ``sidecar`` follows the Extended-URDF convention: ``closed_loop`` (frame pairs),
-        ``type`` (``3d``/``6d`` each) and ``name_mot`` (actuated joint names).
+        ``type`` (``3d``/``6d`` each) and ``name_mot`` (actuated joint names); see
+        :mod:`orthoglide_pin.closedchain.loader`.
         """
         if model.nq != model.nv:
             raise OrthoglideError("expected a model of 1-DOF joints only (nq == nv)")
-        constraints, kinds, names = build_constraints(model, sidecar)
-        missing = [n for n in sidecar.get("name_mot", []) if not model.existJointName(n)]
-        if missing:
-            raise OrthoglideError(f"sidecar names actuated joint(s) the model lacks: {', '.join(missing)}")
-        actuated = np.array([model.joints[model.getJointId(n)].idx_q for n in sidecar["name_mot"]], dtype=int)
-        passive = np.array(sorted(set(range(model.nq)) - set(actuated.tolist())), dtype=int)
+        chain = closed_chain_from_model(model, sidecar, visual_model)
+        return cls.from_chain(chain, geometry)
+
+    @classmethod
+    def from_chain(cls, chain: ClosedChain, geometry: Geometry | None = None) -> OrthoglideModel:
+        """Wrap a generic closed chain (built by :mod:`orthoglide_pin.closedchain.loader`)."""
+        model = chain.model
+        kinds = [loop.kind for loop in chain.loops]
+        names = [loop.name for loop in chain.loops]
         frame_ids = {f.name: i for i, f in enumerate(model.frames)}
-        return cls(geometry, model, visual_model, constraints, kinds, names, actuated, passive, frame_ids)
+        actuated = np.array(chain.actuated_q, dtype=int)
+        passive = np.array(chain.passive_v, dtype=int)
+        return cls(geometry, model, chain.visual_model, list(chain.constraints), kinds, names, actuated, passive, frame_ids, chain)
 
     def frame_id(self, name: str) -> int:
         """Index of a named frame (e.g. ``"tcp"``, ``"x_B"``, ``"y_bar1_mid"``)."""
@@ -106,31 +116,8 @@ class OrthoglideModel:
 
 def build_constraints(model: pin.Model, sidecar: dict) -> tuple[list, list[str], list[str]]:
     """Constraint models from an Extended-URDF sidecar (frame pairs and their type)."""
-    try:
-        pairs = sidecar["closed_loop"]
-        kinds = [str(k).lower() for k in sidecar["type"]]
-    except (KeyError, TypeError):
-        raise OrthoglideError("sidecar must define 'closed_loop' and 'type'") from None
-    if len(pairs) != len(kinds):
-        raise OrthoglideError("sidecar: 'closed_loop' and 'type' differ in length")
-    constraints, names = [], []
-    for (name1, name2), kind in zip(pairs, kinds):
-        f1, f2 = (model.frames[_frame_id(model, n)] for n in (name1, name2))
-        args = (model, f1.parentJoint, f1.placement, f2.parentJoint, f2.placement)
-        if kind == "3d":
-            constraints.append(pin.PointAnchorConstraintModel(*args))
-        elif kind == "6d":
-            constraints.append(pin.FrameAnchorConstraintModel(*args))
-        else:
-            raise OrthoglideError(f"sidecar: constraint type {kind!r} is neither 3d nor 6d")
-        names.append(f"{name1}~{name2}")
-    return constraints, kinds, names
-
-
-def _frame_id(model: pin.Model, name: str) -> int:
-    if not model.existFrame(name):
-        raise OrthoglideError(f"sidecar names frame {name!r}, which the URDF lacks")
-    return model.getFrameId(name)
+    loops = parse_sidecar({"name_mot": [], **sidecar}).loops
+    return [build_constraint(model, loop) for loop in loops], [loop.kind for loop in loops], [loop.name for loop in loops]
 
 
 __all__ = ["OrthoglideModel", "build_constraints", "LEGS"]

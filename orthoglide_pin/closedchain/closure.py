@@ -1,0 +1,280 @@
+"""Loop closure of a :class:`~orthoglide_pin.closedchain.loader.ClosedChain`.
+
+Gauss-Newton on the passive joints, with Pinocchio's constraint residuals and
+Jacobians. The step solves the normal equations (Cholesky, the diagonal raised by a
+relative 1e-12) and falls back on the minimum-norm least-squares solution (SVD) at a
+singular posture, so the redundant rows of an over-constrained chain do not matter. The
+caller gives the initial guess (which also holds the actuated joints and the root): the
+solver stays on the assembly branch of that guess.
+
+Residual rows are metres: the rotational rows of the ``6d`` welds are multiplied by
+``angle_weight``, so a misalignment is counted as the displacement it causes at that
+distance.
+
+When the loops cannot close exactly (an over-constrained chain with inconsistent
+geometry, or motor values out of reach) the solver stops at the least-squares closure
+(zero gradient) and says so (``exact`` is False), or raises when ``strict``, naming the
+worst loop and the fixed joint whose motion would shrink the residual most.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+import pinocchio as pin
+from scipy.linalg.lapack import dposv as _dposv
+
+from ..errors import ClosureError
+from .loader import ClosedChain
+
+#: Residual norm below which a closure counts as exact [m].
+EXACT_TOLERANCE = 1e-12
+#: A least-squares closure is final when the error left in the passive joints is
+#: estimated below this [m or rad] (1e-11 rad moves a point 0.3 m away by 3e-12 m).
+STEP_TOLERANCE = 1e-11
+
+
+class ClosureResult(NamedTuple):
+    """Outcome of one closure solve.
+
+    Attributes:
+        q: Full configuration (read-only), joint order of the Pinocchio model [m, rad].
+        residual_m: Norm of the weighted closure residual at ``q`` [m].
+        max_point_error_m: Largest translation error among all cuts [m].
+        max_angle_error_rad: Largest rotation error among the welds [rad].
+        iterations: Gauss-Newton iterations taken.
+        exact: True when ``residual_m`` is below the exact tolerance; False for a
+            least-squares closure.
+    """
+
+    q: np.ndarray
+    residual_m: float
+    max_point_error_m: float
+    max_angle_error_rad: float
+    iterations: int
+    exact: bool
+
+
+class LoopError(NamedTuple):
+    """The closure error of one loop.
+
+    Attributes:
+        name: ``"frame1~frame2"``.
+        point_m: Distance between the two frame origins [m].
+        angle_rad: Rotation between the two frames (``6d`` loops; 0 for ``3d``) [rad].
+    """
+
+    name: str
+    point_m: float
+    angle_rad: float
+
+
+class LoopClosureSolver:
+    """Closes the loops of a :class:`ClosedChain` by moving its passive joints.
+
+    Args:
+        chain: The closed chain.
+        tolerance: Residual norm that counts as closed [m].
+        max_iterations: Iteration cap; reaching it without convergence raises.
+        angle_weight: Length that turns weld rotation errors into metres [m].
+    """
+
+    def __init__(
+        self,
+        chain: ClosedChain,
+        tolerance: float = EXACT_TOLERANCE,
+        max_iterations: int = 50,
+        angle_weight: float = 1.0,
+    ) -> None:
+        self.chain = chain
+        self.model = chain.model
+        self.data = self.model.createData()
+        self.tolerance = tolerance
+        self.max_iterations = max_iterations
+        self.cdatas = [c.createData() for c in chain.constraints]
+        self.slices = []
+        start = 0
+        for c in chain.constraints:
+            self.slices.append(slice(start, start + c.residualSize()))
+            start += c.residualSize()
+        self.n_rows = start
+        self._weld = [loop.kind == "6d" for loop in chain.loops]
+        self._pairs = list(zip(chain.constraints, self.cdatas))
+        self._passive = np.asarray(chain.passive_v)
+        self._euclidean = self.model.nq == self.model.nv  # then q + v is the joint integration
+        self.set_angle_weight(angle_weight)
+
+    def set_angle_weight(self, angle_weight: float) -> None:
+        """Set the length that turns weld rotation errors into metres [m]."""
+        if not angle_weight > 0.0:
+            raise ValueError(f"angle_weight must be positive, got {angle_weight} m")
+        self.angle_weight = angle_weight
+        # Rows in metres: the weld rotation rows are multiplied by the angle weight.
+        self._row_weights = np.ones(self.n_rows)
+        for rows, weld in zip(self.slices, self._weld):
+            if weld:
+                self._row_weights[rows.start + 3 : rows.stop] = angle_weight
+
+    # ---- evaluation --------------------------------------------------------
+    def residual(self, q: np.ndarray) -> np.ndarray:
+        """Weighted closure residual (rows, m) at ``q``; leaves the constraint data at ``q``."""
+        model, data = self.model, self.data
+        pin.forwardKinematics(model, data, q)
+        for cm, cd in self._pairs:
+            cm.calc(model, data, cd)
+        r = np.concatenate([cd.constraint_position_error for cd in self.cdatas])
+        r *= self._row_weights
+        return r
+
+    def _jacobian_at_last_residual(self, q: np.ndarray) -> np.ndarray:
+        # Same q as the last residual() call: its constraint data are current.
+        model, data = self.model, self.data
+        pin.computeJointJacobians(model, data, q)
+        blocks = []
+        for (cm, cd), weld in zip(self._pairs, self._weld):
+            if weld:
+                c1Mc2 = cd.c1Mc2
+                blocks.append(pin.Jlog6(c1Mc2) @ c1Mc2.toActionMatrixInverse() @ cm.jacobian(model, data, cd))
+            else:
+                blocks.append(cm.jacobian(model, data, cd))
+        J = np.vstack(blocks)
+        J *= self._row_weights[:, None]
+        return J
+
+    def evaluate(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Weighted residual (rows) and its exact Jacobian w.r.t. all velocity directions at ``q``.
+
+        Pinocchio's weld Jacobian is the relative twist expressed in the first frame;
+        mapped into the second frame and multiplied by ``Jlog6`` of the relative
+        placement it becomes the derivative of the ``log6`` residual itself.
+        """
+        r = self.residual(q)
+        return r, self._jacobian_at_last_residual(q)
+
+    def loop_errors(self, q: np.ndarray) -> list[LoopError]:
+        """Per loop, the distance of the frame origins [m] and the weld angle [rad] at ``q``."""
+        return self._loop_errors(self.residual(q))
+
+    def _loop_errors(self, r: np.ndarray) -> list[LoopError]:
+        out = []
+        values = r.tolist()
+        for loop, rows, weld in zip(self.chain.loops, self.slices, self._weld):
+            point = math.hypot(*values[rows.start : rows.start + 3])
+            angle = math.hypot(*values[rows.start + 3 : rows.stop]) / self.angle_weight if weld else 0.0
+            out.append(LoopError(loop.name, point, angle))
+        return out
+
+    def _split_errors(self, r: np.ndarray) -> tuple[float, float]:
+        errors = self._loop_errors(r)
+        return max((e.point_m for e in errors), default=0.0), max((e.angle_rad for e in errors), default=0.0)
+
+    # ---- solve ---------------------------------------------------------------
+    def close(self, q0: np.ndarray, strict: bool = False) -> ClosureResult:
+        """Close all loops, keeping the actuated joints (and free-flyer root) of ``q0``.
+
+        Args:
+            q0: Initial guess, full configuration [m, rad]: holds the motor values and
+                the warm start of the passive joints.
+            strict: Raise unless the closure is exact.
+
+        Raises:
+            ClosureError: no convergence within the iteration cap, or (strict) an
+                inexact least-squares closure; carries the residual.
+        """
+        q = np.array(q0, dtype=float)
+        if q.shape != (self.model.nq,):
+            raise ValueError(f"q0 must have shape ({self.model.nq},), got {q.shape}")
+        passive = self._passive
+        residual, previous_step, settled = math.inf, math.inf, False
+        for iteration in range(self.max_iterations + 1):
+            r = self.residual(q)
+            residual = math.sqrt(float(r @ r))
+            if not math.isfinite(residual):
+                break
+            if residual < self.tolerance:
+                return self._result(q, r, residual, iteration, True)
+            if settled:
+                return self._least_squares(q, r, residual, iteration, strict)
+            if iteration == self.max_iterations:
+                break
+            Jp = self._jacobian_at_last_residual(q)[:, passive]
+            # Normal equations (Cholesky), the diagonal raised by a relative 1e-12
+            # (Levenberg): redundant rows do not matter to them; if they are not positive
+            # definite (a singular posture), the minimum-norm SVD step is taken instead.
+            H = Jp.T @ Jp
+            gradient = Jp.T @ r
+            H.flat[:: H.shape[0] + 1] *= 1.0 + 1e-12
+            _, step, info = _dposv(H, gradient)
+            if info != 0:  # not positive definite: fall back on the SVD
+                step = np.linalg.lstsq(Jp, r, rcond=1e-10)[0]
+            step = -step
+            step_norm = math.sqrt(float(step @ step))
+            # Stationary least-squares closure: the gradient vanishes (to rounding).
+            if math.sqrt(float(gradient @ gradient)) <= 1e-13 * (1.0 + residual) or step_norm < STEP_TOLERANCE:
+                return self._least_squares(q, r, residual, iteration, strict)
+            q = self._moved(q, step)
+            # Gauss-Newton on a non-zero residual converges linearly: at the observed rate,
+            # the error left after this step is about step * rate / (1 - rate). Once that
+            # is below the step tolerance, the next residual is the answer (no Jacobian).
+            rate = step_norm / previous_step  # 0 after the first step: no rate observed yet
+            settled = 0.0 < rate < 0.5 and step_norm * rate / (1.0 - rate) < STEP_TOLERANCE
+            previous_step = step_norm
+        raise ClosureError(
+            f"closure did not converge in {self.max_iterations} iterations: residual {residual * 1e3:.3g} mm",
+            residual,
+            self.tolerance,
+        )
+
+    def _moved(self, q: np.ndarray, step: np.ndarray) -> np.ndarray:
+        if self._euclidean:
+            q[self._passive] += step
+            return q
+        dv = np.zeros(self.model.nv)
+        dv[self._passive] = step
+        return pin.integrate(self.model, q, dv)
+
+    def _least_squares(self, q: np.ndarray, r: np.ndarray, residual: float, iterations: int, strict: bool) -> ClosureResult:
+        if strict:
+            raise ClosureError(
+                f"the loops do not close exactly: least-squares residual {residual * 1e3:.3g} mm > tolerance "
+                f"{self.tolerance * 1e3:.3g} mm; {self.diagnosis(q)}",
+                residual,
+                self.tolerance,
+            )
+        return self._result(q, r, residual, iterations, False)
+
+    def diagnosis(self, q: np.ndarray) -> str:
+        """Where a closure at ``q`` fails: the worst loop and the limiting fixed joint.
+
+        The limiting joint is the fixed (actuated or root) joint whose motion would
+        shrink the residual fastest: the largest entry of the residual's gradient
+        ``J_fixed^T r`` with respect to the fixed velocity directions.
+        """
+        r, J = self.evaluate(q)
+        worst = max(self._loop_errors(r), key=lambda e: e.point_m + e.angle_rad * self.angle_weight)
+        text = f"worst loop {worst.name}: {worst.point_m * 1e3:.3g} mm"
+        if worst.angle_rad:
+            text += f", {math.degrees(worst.angle_rad):.3g} deg"
+        fixed = np.asarray(self.chain.fixed_v)
+        if fixed.size:
+            gradient = np.abs(J[:, fixed].T @ r)
+            text += f"; the joint limiting it is {self._joint_of_v(int(fixed[int(np.argmax(gradient))]))!r}"
+        return text
+
+    def _joint_of_v(self, v: int) -> str:
+        for jid in range(1, self.model.njoints):
+            joint = self.model.joints[jid]
+            if joint.idx_v <= v < joint.idx_v + joint.nv:
+                return self.model.names[jid]
+        return f"v[{v}]"
+
+    def _result(self, q: np.ndarray, r: np.ndarray, residual: float, iterations: int, exact: bool) -> ClosureResult:
+        point, angle = self._split_errors(r)
+        q = q.copy()
+        q.setflags(write=False)
+        return ClosureResult(q, residual, point, angle, iterations, exact)
+
+
+__all__ = ["EXACT_TOLERANCE", "STEP_TOLERANCE", "ClosureResult", "LoopClosureSolver", "LoopError"]
