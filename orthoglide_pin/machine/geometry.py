@@ -24,6 +24,7 @@ from typing import Any
 import yaml
 
 from ..errors import GeometryError
+from .stiffness import DEFAULT_STIFFNESS, StiffnessModel, stiffness_from_dict, stiffness_to_dict
 
 LEGS = ("x", "y", "z")
 
@@ -56,6 +57,8 @@ class Geometry:
             side [m]; their mean stays d.
         revolute_tilt: Per leg, rotation of the platform-side revolute axis about the
             leg's x (along the leg) then a axis [rad].
+        stiffness: Material, bar sections and actuator stiffness of the elastostatic
+            model (:mod:`orthoglide_pin.machine.stiffness`); not a geometric parameter.
     """
 
     L: float = 0.31025
@@ -70,6 +73,7 @@ class Geometry:
     bar_length_diff: Triple = (0.0, 0.0, 0.0)
     short_side_diff: Triple = (0.0, 0.0, 0.0)
     revolute_tilt: tuple[Pair, Pair, Pair] = ((0.0, 0.0), (0.0, 0.0), (0.0, 0.0))
+    stiffness: StiffnessModel = DEFAULT_STIFFNESS
 
     def __post_init__(self) -> None:
         for name in ("L", "d", "r", "rho_min", "rho_max"):
@@ -122,7 +126,7 @@ class Geometry:
     @property
     def is_nominal(self) -> bool:
         """True when every calibration and error parameter is zero."""
-        return self == Geometry(L=self.L, d=self.d, r=self.r, rho_min=self.rho_min, rho_max=self.rho_max)
+        return self == self.nominal()
 
     @property
     def satisfies_paper_assumptions(self) -> bool:
@@ -130,8 +134,8 @@ class Geometry:
         return self == self.nominal_with(drho=self.drho, dL=self.dL)
 
     def nominal(self) -> Geometry:
-        """The nominal geometry: same L, d, r and limits, every deviation zero."""
-        return Geometry(L=self.L, d=self.d, r=self.r, rho_min=self.rho_min, rho_max=self.rho_max)
+        """The nominal geometry: same L, d, r, limits and stiffness, every deviation zero."""
+        return Geometry(L=self.L, d=self.d, r=self.r, rho_min=self.rho_min, rho_max=self.rho_max, stiffness=self.stiffness)
 
     def nominal_with(self, **changes: Any) -> Geometry:
         """The nominal geometry with some fields replaced (SI values)."""
@@ -244,11 +248,15 @@ def geometry_from_dict(data: Mapping[str, Any], source: str = "geometry") -> Geo
     """
     if not isinstance(data, Mapping):
         raise GeometryError(f"{source}: expected a mapping of keys to values, got {type(data).__name__}")
-    unknown = sorted(set(data) - set(_YAML_KEYS))
+    unknown = sorted(set(data) - set(_YAML_KEYS) - {"stiffness"})
     if unknown:
-        raise GeometryError(f"{source}: unknown key(s) {', '.join(map(str, unknown))}; known: {', '.join(_YAML_KEYS)}")
+        raise GeometryError(f"{source}: unknown key(s) {', '.join(map(str, unknown))}; known: {', '.join(_YAML_KEYS)}, stiffness")
     fields: dict[str, Any] = {}
+    if "stiffness" in data:
+        fields["stiffness"] = stiffness_from_dict(data["stiffness"], source)
     for key, value in data.items():
+        if key == "stiffness":
+            continue
         field, kind, factor = _YAML_KEYS[key]
         try:
             if kind == "scalar":
@@ -276,6 +284,7 @@ def geometry_to_dict(geometry: Geometry) -> dict[str, Any]:
             out[key] = [_clean(v / factor) for v in value]
         else:
             out[key] = [[_clean(v / factor) for v in pair] for pair in value]
+    out["stiffness"] = stiffness_to_dict(geometry.stiffness)
     return out
 
 
@@ -286,7 +295,8 @@ def load_geometry(path: str | Path) -> Geometry:
     ``r_mm``, ``rho_min_mm``, ``rho_max_mm``, ``drho_mm: [x, y, z]``,
     ``dL_mm: [x, y, z]``, ``axis_tilt_deg: [[a, b] x3]``, ``axis_offset_mm: [[a, b] x3]``,
     ``bar_length_diff_mm: [x, y, z]``, ``short_side_diff_mm: [x, y, z]``,
-    ``revolute_tilt_deg: [[x, a] x3]``. Unknown keys are an error.
+    ``revolute_tilt_deg: [[x, a] x3]``, and a ``stiffness`` section
+    (:func:`orthoglide_pin.machine.stiffness.stiffness_from_dict`). Unknown keys are an error.
     """
     path = Path(path)
     try:
