@@ -19,6 +19,7 @@ worst loop and the fixed joint whose motion would shrink the residual most.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import NamedTuple
 
@@ -187,10 +188,10 @@ class LoopClosureSolver:
         if q.shape != (self.model.nq,):
             raise ValueError(f"q0 must have shape ({self.model.nq},), got {q.shape}")
         passive = self._passive
-        residual, previous_step, settled = math.inf, math.inf, False
+        previous_step, settled = math.inf, False
+        r = self.residual(q)
+        residual = math.sqrt(float(r @ r))
         for iteration in range(self.max_iterations + 1):
-            r = self.residual(q)
-            residual = math.sqrt(float(r @ r))
             if not math.isfinite(residual):
                 break
             if residual < self.tolerance:
@@ -214,18 +215,35 @@ class LoopClosureSolver:
             # Stationary least-squares closure: the gradient vanishes (to rounding).
             if math.sqrt(float(gradient @ gradient)) <= 1e-13 * (1.0 + residual) or step_norm < STEP_TOLERANCE:
                 return self._least_squares(q, r, residual, iteration, strict)
-            q = self._moved(q, step)
+            q, r, residual, step_norm = self._line_search(q, residual, step, step_norm)
             # Gauss-Newton on a non-zero residual converges linearly: at the observed rate,
             # the error left after this step is about step * rate / (1 - rate). Once that
             # is below the step tolerance, the next residual is the answer (no Jacobian).
             rate = step_norm / previous_step  # 0 after the first step: no rate observed yet
             settled = 0.0 < rate < 0.5 and step_norm * rate / (1.0 - rate) < STEP_TOLERANCE
             previous_step = step_norm
+        diagnosis = f"; {self.diagnosis(q)}" if math.isfinite(residual) else ""
         raise ClosureError(
-            f"closure did not converge in {self.max_iterations} iterations: residual {residual * 1e3:.3g} mm",
+            f"closure did not converge in {self.max_iterations} iterations: residual {residual * 1e3:.3g} mm{diagnosis}",
             residual,
             self.tolerance,
         )
+
+    def _line_search(
+        self, q: np.ndarray, residual: float, step: np.ndarray, step_norm: float
+    ) -> tuple[np.ndarray, np.ndarray, float, float]:
+        # The full Gauss-Newton step, halved while it clearly increases the residual (far
+        # from closure, or motor values out of reach); leaves the constraint data at the
+        # returned q. Near a solution the full step is always taken.
+        for _ in range(30):
+            trial = self._moved(q.copy(), step)
+            r = self.residual(trial)
+            trial_residual = math.sqrt(float(r @ r))
+            if trial_residual <= residual * (1.0 + 1e-6):
+                break
+            step = 0.5 * step
+            step_norm *= 0.5
+        return trial, r, trial_residual, step_norm
 
     def _moved(self, q: np.ndarray, step: np.ndarray) -> np.ndarray:
         if self._euclidean:
@@ -277,4 +295,19 @@ class LoopClosureSolver:
         return ClosureResult(q, residual, point, angle, iterations, exact)
 
 
-__all__ = ["EXACT_TOLERANCE", "STEP_TOLERANCE", "ClosureResult", "LoopClosureSolver", "LoopError"]
+def assemble(chain: ClosedChain, q0: np.ndarray, angle_weight: float = 1.0, max_iterations: int = 200) -> ClosureResult:
+    """Close the loops with the motors free too (only a free-flyer root is kept).
+
+    For a chain whose zero (or given) configuration is not assembled: the answer is an
+    assembled configuration near ``q0`` from which motor values can then be varied.
+
+    Raises:
+        ClosureError: no assembly found within the iteration cap.
+    """
+    root = np.arange(chain.model.joints[1].nv if chain.free_flyer else 0)
+    free = np.array(sorted(set(range(chain.model.nv)) - set(root.tolist())), dtype=int)
+    unlocked = dataclasses.replace(chain, fixed_v=root, passive_v=free)
+    return LoopClosureSolver(unlocked, max_iterations=max_iterations, angle_weight=angle_weight).close(q0, strict=True)
+
+
+__all__ = ["EXACT_TOLERANCE", "STEP_TOLERANCE", "ClosureResult", "LoopClosureSolver", "LoopError", "assemble"]
