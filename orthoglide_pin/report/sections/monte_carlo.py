@@ -8,8 +8,8 @@ import numpy as np
 
 from ...machine.gauges import full_model_readings
 from ...machine.geometry import SIX_PARAMETERS, Geometry
+from ...study.batch_identification import identify_pss_batch
 from ...study.covariance import least_squares_covariance, sample_reading_noise
-from ...study.identification import identify_nonlinear
 from ...study.sensitivity import analytic_jacobian
 from .. import markdown as md
 from .. import plots
@@ -32,11 +32,9 @@ def estimate_errors(geometry: Geometry, sigma_mm: float, trials: int, seed: int)
     clean = full_model_readings(truth_geometry).readings
     truth = np.array([*truth_geometry.drho, *truth_geometry.dL])
     noise = sample_reading_noise(rng, sigma_mm * 1e-3, trials)
-    errors = []
-    for k in range(trials):
-        fit = identify_nonlinear(clean + noise[k], "all", start=geometry.nominal(), model="pss", tolerance=1e-12)
-        errors.append((np.array(list(fit.parameters.values())) - truth) * 1e3)
-    return np.array(errors).reshape(trials, len(SIX_PARAMETERS))
+    # One stacked Gauss-Newton over every trial (the same fit as identify_nonlinear with model="pss").
+    fit = identify_pss_batch(clean + noise, "all", start=geometry.nominal(), tolerance=1e-12)
+    return (fit.parameters - truth) * 1e3
 
 
 def predicted_std_mm(geometry: Geometry, sigma_mm: float) -> np.ndarray:
