@@ -137,5 +137,5 @@ def test_simulate_with_gauges_on_the_bar_surface(capsys, tmp_path):
 
     difference = read_readings(bar) - read_readings(mid)
     assert 1e-7 < np.max(np.abs(difference)) < 1e-4  # a point tip on a 6 mm bar: off-centre contact
-    assert "radius 6 mm" in bar.read_text().splitlines()[0]
+    assert {"# gauge_model: bar_surface", "# bar_radius_mm: 6"} <= set(bar.read_text().splitlines())  # the measurement header
     assert run(capsys, "simulate", "--bar-radius", 0, "--out", tmp_path / "x.csv")[0] == 2

@@ -26,6 +26,13 @@ def add_parser(subparsers) -> None:
         metavar="MM",
         help="gauges touch bar 1 of this radius [mm] (default: the midline)",
     )
+    parser.add_argument(
+        "--gauge-fraction",
+        type=float,
+        default=None,
+        metavar="F",
+        help="midline gauges at this fraction of the leg, 0 carriage .. 1 platform (default 0.5)",
+    )
     parser.add_argument("--json", action="store_true", help="print one JSON object (lengths in mm)")
     parser.set_defaults(handler=run)
 
@@ -33,26 +40,26 @@ def add_parser(subparsers) -> None:
 def run(args: argparse.Namespace) -> int:
     from ..machine.gauges import READINGS, full_model_readings
     from ..study.covariance import check_sigma, sample_reading_noise
+    from ..study.measurement_model import MeasurementModel
     from ..study.measurements import write_readings
 
     geometry = geometry_from_args(args)
-    experiment = full_model_readings(geometry)
-    readings = experiment.readings.copy()
-    if args.bar_radius is not None:
-        from ..machine.gauges import bar_surface_readings
-
-        if not (np.isfinite(args.bar_radius) and args.bar_radius > 0):
-            raise OrthoglideError(f"--bar-radius must be positive, got {args.bar_radius}")
-        readings = bar_surface_readings(geometry, args.bar_radius * 1e-3)
+    if args.bar_radius is not None and not (np.isfinite(args.bar_radius) and args.bar_radius > 0):
+        raise OrthoglideError(f"--bar-radius must be positive, got {args.bar_radius}")
     if args.sigma is not None:
         check_sigma(args.sigma)
-        readings += sample_reading_noise(np.random.default_rng(args.seed), args.sigma * 1e-3, 1)[0]
-    comment = (
-        f"simulated by orthoglide simulate (full model; geometry: {args.geometry or 'built-in prototype'}; "
-        f"sigma: {args.sigma if args.sigma is not None else 'none'} mm; seed: {args.seed}; "
-        f"gauges on {'the midline' if args.bar_radius is None else f'bar 1, radius {args.bar_radius:g} mm'})"
+    measurement = MeasurementModel(
+        gauge_model="midline" if args.bar_radius is None else "bar_surface",
+        bar_radius=None if args.bar_radius is None else args.bar_radius * 1e-3,
+        gauge_fraction=0.5 if args.gauge_fraction is None else args.gauge_fraction,
+        sigma=None if args.sigma is None else args.sigma * 1e-3,
     )
-    write_readings(args.out, readings, comment=comment, force=args.force)
+    experiment = full_model_readings(geometry, design=measurement.design(geometry))
+    readings = measurement.readings(geometry) if measurement.gauge_model != "midline" else experiment.readings.copy()
+    if args.sigma is not None:
+        readings += sample_reading_noise(np.random.default_rng(args.seed), args.sigma * 1e-3, 1, measurement.design(geometry))[0]
+    source = f"simulated by orthoglide simulate (full model; geometry: {args.geometry or 'built-in prototype'}; seed: {args.seed})"
+    write_readings(args.out, readings, force=args.force, header=measurement.header(geometry, source))
     if args.json:
         print(
             json.dumps(

@@ -18,10 +18,11 @@ import numpy as np
 import scipy.optimize
 
 from ..errors import OrthoglideError
-from ..machine.gauges import READINGS, full_model_readings, pss_readings, pss_readings_jacobian
+from ..machine.gauges import READINGS, pss_readings, pss_readings_jacobian
 from ..machine.geometry import PROTOTYPE, SIX_PARAMETERS, Geometry
 from .identifiability import analyse, describe_direction, scale_to_boundary_units
-from .sensitivity import ReadingSensitivity, resolve_parameters
+from .measurement_model import MeasurementModel, MeasurementModelError
+from .sensitivity import resolve_parameters
 
 
 class IdentifiabilityError(OrthoglideError):
@@ -37,6 +38,8 @@ class IdentificationResult(NamedTuple):
         residuals_after: Readings minus the identified geometry's prediction [m].
         geometry: The start geometry with the identified parameters.
         iterations: Function evaluations (nonlinear) or 1 (linear).
+        jacobian: d(observations)/d(parameters) at the estimate (nonlinear) or at the
+            start (linear), SI (observations x k): what the estimate's covariance needs.
     """
 
     parameters: dict[str, float]
@@ -44,6 +47,7 @@ class IdentificationResult(NamedTuple):
     residuals_after: np.ndarray
     geometry: Geometry
     iterations: int
+    jacobian: np.ndarray | None = None
 
     @property
     def rms_before(self) -> float:
@@ -117,7 +121,7 @@ def identify_linear(
     theta = np.linalg.lstsq(J, before, rcond=None)[0]
     after = before - J @ theta
     start = start or PROTOTYPE
-    return IdentificationResult(dict(zip(names, map(float, theta))), before, after, _with_parameters(start, names, theta), 1)
+    return IdentificationResult(dict(zip(names, map(float, theta))), before, after, _with_parameters(start, names, theta), 1, J)
 
 
 def identify_nonlinear(
@@ -127,6 +131,7 @@ def identify_nonlinear(
     model: str = "full",
     tolerance: float = 1e-15,
     combine: np.ndarray | None = None,
+    measurement: MeasurementModel | None = None,
 ) -> IdentificationResult:
     """Fit the full (or PSS) model's readings to ``readings`` with scipy's least_squares.
 
@@ -137,21 +142,32 @@ def identify_nonlinear(
         model: ``"full"`` (closed-chain Pinocchio model) or ``"pss"`` (six parameters only).
         tolerance: ``xtol``/``ftol``/``gtol`` of least_squares.
         combine: Optional (m x 12) matrix of observed combinations of readings.
+        measurement: How the readings were measured (gauge model, gauge position,
+            strokes); default: midline gauges at the leg's middle, at the start
+            geometry's actuator limits.
+
+    Raises:
+        MeasurementModelError: the PSS model asked to fit bar-surface gauges, or the
+            readings' strokes are not the start geometry's postures.
     """
     names = resolve_parameters(names)
     S = _combination(combine)
     readings = check_readings(readings, S.shape[0])
     start = start or PROTOTYPE
+    measurement = measurement or MeasurementModel()
+    measurement.check_geometry(start)
     if model == "pss":
         extra = [n for n in names if n not in SIX_PARAMETERS]
         if extra:
             raise OrthoglideError(f"the PSS model has only the six parameters; not {', '.join(extra)}")
+        if measurement.gauge_model != "midline":
+            raise MeasurementModelError(f"the PSS model has no bar surface: it cannot fit {measurement.gauge_model} readings")
         columns = [SIX_PARAMETERS.index(n) for n in names]
-        predict = pss_readings
-        derivative = lambda g: pss_readings_jacobian(g)[:, columns]  # noqa: E731
+        predict = lambda g: pss_readings(g, measurement.design(g))  # noqa: E731
+        derivative = lambda g: pss_readings_jacobian(g, measurement.design(g))[:, columns]  # noqa: E731
     elif model == "full":
-        predict = lambda g: full_model_readings(g).readings  # noqa: E731
-        derivative = lambda g: ReadingSensitivity(g).jacobian(names)  # noqa: E731
+        predict = measurement.readings
+        derivative = lambda g: measurement.jacobian(g, names)  # noqa: E731
     else:
         raise OrthoglideError(f"model must be 'full' or 'pss', got {model!r}")
     require_identifiable(S @ derivative(start), names)
@@ -167,4 +183,4 @@ def identify_nonlinear(
     if not fit.success:
         raise OrthoglideError(f"nonlinear identification failed: {fit.message}")
     geometry = _with_parameters(start, names, fit.x)
-    return IdentificationResult(dict(zip(names, map(float, fit.x))), before, -fit.fun, geometry, int(fit.nfev))
+    return IdentificationResult(dict(zip(names, map(float, fit.x))), before, -fit.fun, geometry, int(fit.nfev), jac(fit.x))

@@ -9,6 +9,12 @@ order, every one of the twelve names exactly once::
     ...
 
 Values are in mm. Lines starting with ``#`` are comments. The file is only read.
+
+Comment lines of the form ``# key: value`` before the ``reading,value_mm`` line are the
+file's *measurement header* (how the readings were measured: gauge model, bar radius,
+gauge position, postures, noise), read by :func:`read_readings_file` into a
+:class:`~orthoglide_pin.study.measurement_model.MeasurementModel`; the keys are
+documented in ``docs/readings-files.md``.
 """
 
 from __future__ import annotations
@@ -17,12 +23,14 @@ import csv
 import io
 import math
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
 from ..errors import OrthoglideError
 from ..files import write_text_atomically
 from ..machine.gauges import READINGS
+from .measurement_model import MeasurementModel, parse_header
 
 HEADER = ("reading", "value_mm")
 
@@ -65,18 +73,64 @@ def parse_readings(text: str, source: str = "readings") -> np.ndarray:
 def read_readings(path: str | Path) -> np.ndarray:
     """Twelve readings [m] from a CSV file (mm)."""
     path = Path(path)
+    return parse_readings(_read_text(path), str(path))
+
+
+def _read_text(path: Path) -> str:
     try:
-        text = path.read_text(encoding="utf-8")
+        return path.read_text(encoding="utf-8")
     except OSError as exc:
         raise MeasurementError(f"cannot read {path}: {exc.strerror}") from None
     except UnicodeDecodeError:
         raise MeasurementError(f"{path}: not a UTF-8 text file") from None
-    return parse_readings(text, str(path))
 
 
-def format_readings(readings_m: np.ndarray, comment: str | None = None) -> str:
-    """CSV text of twelve readings given in metres (written in mm)."""
+class ReadingsFile(NamedTuple):
+    """A readings file: the values and how they were measured.
+
+    Attributes:
+        readings: The twelve readings [m] in READINGS order.
+        measurement: The measurement model of the header, or None (no header).
+        header: The header's ``key: value`` entries as written (file units).
+    """
+
+    readings: np.ndarray
+    measurement: MeasurementModel | None
+    header: dict[str, str]
+
+
+def header_lines(text: str) -> list[str]:
+    """The comment lines before the first data line (where the header lives)."""
+    out = []
+    for line in text.splitlines():
+        stripped = line.strip()
+        if stripped and not stripped.startswith("#"):
+            break
+        if stripped:
+            out.append(stripped)
+    return out
+
+
+def parse_readings_file(text: str, source: str = "readings") -> ReadingsFile:
+    """Readings and measurement header from CSV text (see the module docstring)."""
+    measurement, header = parse_header(header_lines(text), source)
+    return ReadingsFile(parse_readings(text, source), measurement, header)
+
+
+def read_readings_file(path: str | Path) -> ReadingsFile:
+    """Readings [m] and the measurement header of a CSV file."""
+    path = Path(path)
+    return parse_readings_file(_read_text(path), str(path))
+
+
+def format_readings(readings_m: np.ndarray, comment: str | None = None, header: dict[str, str] | None = None) -> str:
+    """CSV text of twelve readings given in metres (written in mm).
+
+    ``header`` entries are written first as ``# key: value`` lines, then ``comment``.
+    """
     out = io.StringIO()
+    for key, value in (header or {}).items():
+        out.write(f"# {key}: {value}\n")
     if comment:
         for line in comment.splitlines():
             out.write(f"# {line}\n")
@@ -86,9 +140,12 @@ def format_readings(readings_m: np.ndarray, comment: str | None = None) -> str:
     return out.getvalue()
 
 
-def write_readings(path: str | Path, readings_m: np.ndarray, comment: str | None = None, force: bool = False) -> None:
-    """Write a readings CSV; refuse to overwrite an existing file unless ``force``."""
+def write_readings(
+    path: str | Path, readings_m: np.ndarray, comment: str | None = None, force: bool = False, header: dict[str, str] | None = None
+) -> None:
+    """Write a readings CSV (with an optional measurement header); refuse to overwrite an
+    existing file unless ``force``."""
     try:
-        write_text_atomically(path, format_readings(readings_m, comment), force=force)
+        write_text_atomically(path, format_readings(readings_m, comment, header), force=force)
     except OrthoglideError as exc:
         raise MeasurementError(str(exc)) from None
