@@ -38,3 +38,7 @@ class ClosureError(OrthoglideError, RuntimeError):
 
 class ModelFileError(OrthoglideError, ValueError):
     """A robot description is invalid: URDF, Extended-URDF sidecar, or a mesh it names."""
+
+
+class ElastostaticError(OrthoglideError, RuntimeError):
+    """The elastostatic equilibrium cannot be found: singular posture, buckling, divergence, bad stiffness."""

@@ -1,0 +1,223 @@
+"""The virtual-joint (VJM) model of the Orthoglide: the rigid tree plus virtual springs.
+
+Built in Pinocchio directly from a geometry (same placements as the URDF, from
+:func:`~orthoglide_pin.machine.placements.tree_placements`), with:
+
+* per actuator, a prismatic spring joint ``<leg>_actuator_spring`` along the axis, after
+  the actuated joint (stiffness: the actuator's axial stiffness);
+* per parallelogram bar, a 6-dof spring ``<leg>_bar<k>_spring_{tx,ty,tz,rx,ry,rz}`` at
+  the bar's platform-side end, just before its revolute (spring frame: x from the
+  carriage-side end towards that end, y along the revolute axes); its stiffness is the
+  inverse tip compliance of the bar clamped at its carriage-side end (Timoshenko,
+  :func:`~orthoglide_pin.closedchain.springs.cantilever_compliance`).
+
+A revolute joint cannot be cut by a point constraint without turning it into a ball
+joint, which would free the bending moments the real joint transmits. So every loop is
+cut inside a rigid body and closed by a ``6d`` weld: each parallelogram at the end of
+one bar (``pa4``: the distal short side hangs on bar 1 and bar 2 ends at a copy of it;
+``pa2``: the other way round), and the platform either hangs on one leg (``x``, ``y``
+or ``z``) and is welded to the other two, or is ``free`` (six joints from the world)
+and welded to all three. All choices describe the same mechanism; the tests check that
+they give the same equilibrium.
+
+Masses (for gravity): bars from their section and the density; carriages, short sides
+and platform as solid boxes of the bar material with the URDF's visual sizes (an
+assumption stated in ``docs/elastostatics.md``).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+import pinocchio as pin
+
+from ..closedchain.elastostatics import Spring
+from ..closedchain.loader import ClosedChain, closed_chain_from_model
+from ..closedchain.springs import add_six_dof_spring, cantilever_compliance, spring_velocity_indices
+from ..errors import GeometryError
+from .geometry import LEGS, Geometry
+from .placements import tree_placements
+from .pss import PSSModel
+from .sections import box_inertia, prismatic_bar_inertia
+from .urdf import CARRIAGE_SIZE, LEG_FRAMES, PLATFORM_SIZE, SHORT_SIDE_THICKNESS, revolute_tilt, rot_z
+
+#: Where the platform can hang.
+PLATFORM_CHOICES = ("x", "y", "z", "free")
+#: Where each parallelogram can be cut.
+PARALLELOGRAM_CUTS = ("pa4", "pa2")
+
+_FLIP = rot_z(math.pi)  # spring frame of a bar: x from the carriage-side end to the platform-side end
+
+
+class VJMModel(NamedTuple):
+    """The Orthoglide's VJM model.
+
+    Attributes:
+        geometry: The geometry it was built from.
+        chain: The closed chain (tree, loops, actuated joints).
+        springs: The virtual springs with their stiffness matrices.
+        platform_on: Where the platform hangs (``x``, ``y``, ``z`` or ``free``).
+        parallelogram_cut: Where the parallelograms are cut (``pa4`` or ``pa2``).
+    """
+
+    geometry: Geometry
+    chain: ClosedChain
+    springs: tuple[Spring, ...]
+    platform_on: str
+    parallelogram_cut: str
+
+    def v(self, joint: str) -> int:
+        """Velocity index of a named joint."""
+        model = self.chain.model
+        return model.joints[model.getJointId(joint)].idx_v
+
+
+def build_vjm(geometry: Geometry, platform_on: str = "x", parallelogram_cut: str = "pa4") -> VJMModel:
+    """Build the VJM model of a geometry (springs from ``geometry.stiffness``).
+
+    Raises:
+        GeometryError: an unknown cut choice.
+    """
+    if platform_on not in PLATFORM_CHOICES:
+        raise GeometryError(f"platform_on must be one of {', '.join(PLATFORM_CHOICES)}, got {platform_on!r}")
+    if parallelogram_cut not in PARALLELOGRAM_CUTS:
+        raise GeometryError(f"parallelogram_cut must be one of {', '.join(PARALLELOGRAM_CUTS)}, got {parallelogram_cut!r}")
+    model = pin.Model()
+    model.name = "orthoglide_vjm"
+    loops: list[tuple[str, str]] = []
+    side_joints = {}
+    for i, leg in enumerate(LEGS):
+        side_joints[leg] = _leg(model, geometry, i, parallelogram_cut, loops)
+    _platform(model, geometry, platform_on, side_joints, loops)
+    sidecar = {
+        "closed_loop": [list(pair) for pair in loops],
+        "type": ["6d"] * len(loops),
+        "name_mot": [f"{leg}_actuator" for leg in LEGS],
+    }
+    chain = closed_chain_from_model(model, sidecar)
+    springs = _springs(model, geometry)
+    return VJMModel(geometry, chain, springs, platform_on, parallelogram_cut)
+
+
+def bar_stiffness(geometry: Geometry, length_m: float) -> np.ndarray:
+    """6x6 stiffness of one bar's spring (inverse of its Timoshenko tip compliance) [SI]."""
+    s = geometry.stiffness
+    m, sec = s.material, s.bar_section
+    C = cantilever_compliance(
+        length_m,
+        m.young_modulus_Pa,
+        m.shear_modulus_Pa,
+        sec.area_m2,
+        sec.second_moment_y_m4,
+        sec.second_moment_z_m4,
+        sec.torsion_constant_m4,
+        sec.shear_coefficient(m.poisson_ratio),
+    )
+    return np.linalg.inv(C)
+
+
+def _springs(model: pin.Model, g: Geometry) -> tuple[Spring, ...]:
+    springs = []
+    for i, leg in enumerate(LEGS):
+        name = f"{leg}_actuator_spring"
+        springs.append(Spring(name, np.array([model.joints[model.getJointId(name)].idx_v]), np.array([[g.stiffness.actuator_stiffness_N_per_m]])))
+        for k, length in zip((1, 2), g.bar_lengths(i)):
+            name = f"{leg}_bar{k}_spring"
+            springs.append(Spring(name, spring_velocity_indices(model, name), bar_stiffness(g, length)))
+    return tuple(springs)
+
+
+def _inertia(mass_properties, centre) -> pin.Inertia:
+    return pin.Inertia(mass_properties.mass_kg, np.asarray(centre, dtype=float), np.array(mass_properties.inertia_kg_m2))
+
+
+def _leg(model: pin.Model, g: Geometry, i: int, cut: str, loops: list) -> int:
+    """Add one leg; return the joint of its platform side (after the platform revolute)."""
+    leg = LEGS[i]
+    P = tree_placements(g).joints
+    density = g.stiffness.material.density_kg_per_m3
+    d1, d2 = g.short_sides(i)
+    l1, l2 = g.bar_lengths(i)
+    actuator = model.addJoint(0, pin.JointModelPX(), P[f"{leg}_actuator"], f"{leg}_actuator")
+    model.lowerPositionLimit[model.joints[actuator].idx_q] = g.rho_min
+    model.upperPositionLimit[model.joints[actuator].idx_q] = g.rho_max
+    carriage = model.addJoint(actuator, pin.JointModelPX(), pin.SE3.Identity(), f"{leg}_actuator_spring")
+    model.appendBodyToJoint(carriage, _inertia(box_inertia(CARRIAGE_SIZE, density), (0.5 * CARRIAGE_SIZE[0] + 0.01, 0, 0)), pin.SE3.Identity())
+    proximal = model.addJoint(carriage, pin.JointModelRZ(), P[f"{leg}_carriage_revolute"], f"{leg}_carriage_revolute")
+    short = (SHORT_SIDE_THICKNESS, SHORT_SIDE_THICKNESS)
+    model.appendBodyToJoint(proximal, _inertia(box_inertia((*short, d1), density), (0, 0, 0)), pin.SE3.Identity())
+    model.addFrame(pin.Frame(f"{leg}_B", proximal, pin.SE3.Identity(), pin.FrameType.OP_FRAME))
+    ends = []
+    for k, (length, pa_in, pa_out) in enumerate(((l1, "pa1", "pa2"), (l2, "pa3", "pa4")), start=1):
+        bar = model.addJoint(proximal, pin.JointModelRY(), P[f"{leg}_{pa_in}"], f"{leg}_{pa_in}")
+        section = g.stiffness.bar_section
+        model.appendBodyToJoint(bar, _inertia(prismatic_bar_inertia(section, length, density), (-0.5 * length, 0, 0)), pin.SE3.Identity())
+        model.addFrame(pin.Frame(f"{leg}_bar{k}_mid", bar, pin.SE3(np.eye(3), np.array([-0.5 * length, 0, 0])), pin.FrameType.OP_FRAME))
+        tip = add_six_dof_spring(model, bar, pin.SE3(_FLIP, np.array([-length, 0.0, 0.0])), f"{leg}_bar{k}_spring")
+        end = model.addJoint(tip, pin.JointModelRY(), pin.SE3(_FLIP.T, np.zeros(3)), f"{leg}_{pa_out}")
+        ends.append(end)
+    # The distal short side hangs on the uncut end; the cut end carries a massless copy.
+    carrier, copy = (ends[0], ends[1]) if cut == "pa4" else (ends[1], ends[0])
+    down = -1.0 if cut == "pa4" else 1.0  # from the carrying end towards the other, along the distal z
+    distal = carrier
+    model.appendBodyToJoint(distal, _inertia(box_inertia((*short, d2), density), (0, 0, 0.5 * down * d2)), pin.SE3.Identity())
+    model.addFrame(pin.Frame(f"{leg}_C", distal, pin.SE3(np.eye(3), np.array([0, 0, 0.5 * down * d2])), pin.FrameType.OP_FRAME))
+    model.addFrame(pin.Frame(f"{leg}_{cut}_on_distal", distal, pin.SE3(np.eye(3), np.array([0, 0, down * d2])), pin.FrameType.OP_FRAME))
+    model.addFrame(pin.Frame(f"{leg}_{cut}_on_bar", copy, pin.SE3.Identity(), pin.FrameType.OP_FRAME))
+    loops.append((f"{leg}_{cut}_on_bar", f"{leg}_{cut}_on_distal"))
+    T = revolute_tilt(g, i)
+    side = model.addJoint(distal, pin.JointModelRZ(), pin.SE3(T, np.array([0.0, 0.0, 0.5 * down * d2])), f"{leg}_platform_revolute")
+    model.addFrame(pin.Frame(f"{leg}_mount", side, pin.SE3(T.T, np.zeros(3)), pin.FrameType.OP_FRAME))
+    return side
+
+
+def _platform(model: pin.Model, g: Geometry, platform_on: str, side_joints: dict, loops: list) -> None:
+    density = g.stiffness.material.density_kg_per_m3
+    if platform_on == "free":
+        joint = 0
+        for name, joint_model in (("tx", pin.JointModelPX), ("ty", pin.JointModelPY), ("tz", pin.JointModelPZ)):
+            joint = model.addJoint(joint, joint_model(), pin.SE3.Identity(), f"platform_{name}")
+        for name, joint_model in (("rx", pin.JointModelRX), ("ry", pin.JointModelRY), ("rz", pin.JointModelRZ)):
+            joint = model.addJoint(joint, joint_model(), pin.SE3.Identity(), f"platform_{name}")
+        placement = pin.SE3.Identity()
+        welded = LEGS
+    else:
+        i = LEGS.index(platform_on)
+        T, F = revolute_tilt(g, i), LEG_FRAMES[i]
+        joint = side_joints[platform_on]
+        # Platform frame (the TCP, world-aligned at Zero) = mount * SE3(F_i, r e_i)^-1.
+        placement = pin.SE3(T.T @ F.T, T.T @ np.array([-g.r, 0.0, 0.0]))
+        welded = tuple(leg for leg in LEGS if leg != platform_on)
+    model.appendBodyToJoint(joint, _inertia(box_inertia((PLATFORM_SIZE,) * 3, density), placement.translation), placement)
+    model.addFrame(pin.Frame("tcp", joint, placement, pin.FrameType.OP_FRAME))
+    for leg in welded:
+        j = LEGS.index(leg)
+        mount = placement * pin.SE3(LEG_FRAMES[j], g.r * np.eye(3)[j])
+        model.addFrame(pin.Frame(f"platform_mount_{leg}", joint, mount, pin.FrameType.OP_FRAME))
+        loops.append((f"{leg}_mount", f"platform_mount_{leg}"))
+
+
+def initial_guess(vjm: VJMModel, rho: np.ndarray) -> np.ndarray:
+    """Configuration from the PSS solution (springs at zero), on the prototype's assembly mode.
+
+    A leg's midline direction from B_i to C_i, in its leg frame, is
+    ``Rz(theta) Ry(phi) (-x)``; the parallelogram then gives ``pa1 = pa3 = phi``,
+    ``pa2 = pa4 = -phi`` and the platform revolute ``-theta``.
+    """
+    g = vjm.geometry
+    p = PSSModel.from_geometry(g).direct_kinematics(np.asarray(rho, dtype=float), check_limits=False)
+    q = np.zeros(vjm.chain.model.nq)
+    for i, leg in enumerate(LEGS):
+        a = float(rho[i]) + g.drho[i]
+        vx, va, vb = p[i] - a, p[(i + 1) % 3], p[(i + 2) % 3]
+        phi = math.asin(max(-1.0, min(1.0, vb / math.sqrt(vx * vx + va * va + vb * vb))))
+        theta = math.atan2(-va, -vx)
+        values = {"actuator": float(rho[i]) - g.L, "carriage_revolute": theta, "pa1": phi, "pa3": phi, "pa2": -phi, "pa4": -phi, "platform_revolute": -theta}
+        for joint, value in values.items():
+            q[vjm.v(f"{leg}_{joint}")] = value
+    if vjm.platform_on == "free":
+        for axis, value in zip("xyz", p):
+            q[vjm.v(f"platform_t{axis}")] = value
+    return q
