@@ -160,7 +160,9 @@ class ElastostaticSolver:
         self._rotation_v = np.array(
             [j.idx_v for j in model.joints[1:] if j.shortname() in ("JointModelRX", "JointModelRY", "JointModelRZ")], dtype=int
         )
-        self._spring_rotations = np.array(sorted(set(self._rotation_v.tolist()) & set(np.flatnonzero(np.any(K, axis=0)).tolist())), dtype=int)
+        self._spring_rotations = np.array(
+            sorted(set(self._rotation_v.tolist()) & set(np.flatnonzero(np.any(K, axis=0)).tolist())), dtype=int
+        )
         self._kkt = np.zeros((self.n_free + self.n_rows, self.n_free + self.n_rows))
         self._kkt[: self.n_free, : self.n_free] = self._K_free
 
@@ -202,7 +204,7 @@ class ElastostaticSolver:
         rhs = np.empty(nf + self.n_rows)
         lam = np.zeros(self.n_rows)
         for iteration in range(self.max_iterations + 1):
-            c, A = self.loops.evaluate(q)
+            c, A = self._constraints(q)
             gradient = self.K @ q
             if loaded:
                 gradient -= self.load_torque(q, loads)
@@ -230,8 +232,13 @@ class ElastostaticSolver:
                 return self._equilibrium(q, lam, loads, iteration + 1)
         raise ElastostaticError(f"the elastostatic Newton iteration did not converge in {self.max_iterations} iterations")
 
+    def _constraints(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        if self.n_rows == 0:  # a tree: nothing to close
+            return np.zeros(0), np.zeros((0, self.model.nv))
+        return self.loops.evaluate(q)
+
     def _equilibrium(self, q: np.ndarray, lam: np.ndarray, loads: Loads, iterations: int) -> Equilibrium:
-        c, A = self.loops.evaluate(q)
+        c, A = self._constraints(q)
         gradient = self.K @ q - (self.load_torque(q, loads) if not loads.is_zero else 0.0)
         stationarity = gradient[self.free] + A[:, self.free].T @ lam
         q = q.copy()
@@ -260,7 +267,7 @@ class ElastostaticSolver:
             ElastostaticError: the KKT matrix or the compliance is singular.
         """
         model, data = self.model, self.data
-        _, A = self.loops.evaluate(q)
+        _, A = self._constraints(q)
         free, nf = self.free, self.n_free
         kkt = self._kkt
         kkt[:nf, nf:] = A[:, free].T

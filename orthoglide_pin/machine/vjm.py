@@ -122,7 +122,9 @@ def _springs(model: pin.Model, g: Geometry) -> tuple[Spring, ...]:
     springs = []
     for i, leg in enumerate(LEGS):
         name = f"{leg}_actuator_spring"
-        springs.append(Spring(name, np.array([model.joints[model.getJointId(name)].idx_v]), np.array([[g.stiffness.actuator_stiffness_N_per_m]])))
+        springs.append(
+            Spring(name, np.array([model.joints[model.getJointId(name)].idx_v]), np.array([[g.stiffness.actuator_stiffness_N_per_m]]))
+        )
         for k, length in zip((1, 2), g.bar_lengths(i)):
             name = f"{leg}_bar{k}_spring"
             springs.append(Spring(name, spring_velocity_indices(model, name), bar_stiffness(g, length)))
@@ -144,7 +146,9 @@ def _leg(model: pin.Model, g: Geometry, i: int, cut: str, loops: list) -> int:
     model.lowerPositionLimit[model.joints[actuator].idx_q] = g.rho_min
     model.upperPositionLimit[model.joints[actuator].idx_q] = g.rho_max
     carriage = model.addJoint(actuator, pin.JointModelPX(), pin.SE3.Identity(), f"{leg}_actuator_spring")
-    model.appendBodyToJoint(carriage, _inertia(box_inertia(CARRIAGE_SIZE, density), (0.5 * CARRIAGE_SIZE[0] + 0.01, 0, 0)), pin.SE3.Identity())
+    model.appendBodyToJoint(
+        carriage, _inertia(box_inertia(CARRIAGE_SIZE, density), (0.5 * CARRIAGE_SIZE[0] + 0.01, 0, 0)), pin.SE3.Identity()
+    )
     proximal = model.addJoint(carriage, pin.JointModelRZ(), P[f"{leg}_carriage_revolute"], f"{leg}_carriage_revolute")
     short = (SHORT_SIDE_THICKNESS, SHORT_SIDE_THICKNESS)
     model.appendBodyToJoint(proximal, _inertia(box_inertia((*short, d1), density), (0, 0, 0)), pin.SE3.Identity())
@@ -214,7 +218,15 @@ def initial_guess(vjm: VJMModel, rho: np.ndarray) -> np.ndarray:
         vx, va, vb = p[i] - a, p[(i + 1) % 3], p[(i + 2) % 3]
         phi = math.asin(max(-1.0, min(1.0, vb / math.sqrt(vx * vx + va * va + vb * vb))))
         theta = math.atan2(-va, -vx)
-        values = {"actuator": float(rho[i]) - g.L, "carriage_revolute": theta, "pa1": phi, "pa3": phi, "pa2": -phi, "pa4": -phi, "platform_revolute": -theta}
+        values = {
+            "actuator": float(rho[i]) - g.L,
+            "carriage_revolute": theta,
+            "pa1": phi,
+            "pa3": phi,
+            "pa2": -phi,
+            "pa4": -phi,
+            "platform_revolute": -theta,
+        }
         for joint, value in values.items():
             q[vjm.v(f"{leg}_{joint}")] = value
     if vjm.platform_on == "free":

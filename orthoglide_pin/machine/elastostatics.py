@@ -1,0 +1,228 @@
+"""The Orthoglide's elastostatic model: equilibrium under loads, internal forces, stiffness.
+
+:class:`ElastostaticModel` owns the VJM model of a geometry (:mod:`.vjm`) and the
+generic minimum-energy closure (:mod:`orthoglide_pin.closedchain.elastostatics`). Given
+actuator values (paper coordinates ``rho``, m) and optional loads (a wrench at the TCP,
+gravity, point forces on named frames), it returns the equilibrium: configuration, TCP
+and platform orientation, elastic energy, each spring's deflection, the wrench at every
+cut (the loop multipliers as forces and moments), the axial force of each actuator and
+bar. :meth:`ElastostaticModel.stiffness` gives the 6x6 Cartesian stiffness of the
+platform at the TCP.
+
+Where the rigid loops close exactly and no load is applied, the equilibrium is the
+rigid closure with every spring at zero; where they cannot close (assembly errors), the
+mechanism closes by deforming, and the answer no longer depends on weights or cut
+choices (``tests/test_elastostatics.py``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import NamedTuple
+
+import numpy as np
+import pinocchio as pin
+
+from ..closedchain.elastostatics import NO_LOAD, ElastostaticSolver, Equilibrium, FrameLoad, Loads
+from ..errors import ElastostaticError
+from .geometry import LEGS, Geometry
+from .vjm import VJMModel, build_vjm, initial_guess
+
+#: Standard gravity [m/s^2]; the default direction is -z of the world frame.
+STANDARD_GRAVITY = 9.80665
+
+
+class CutWrench(NamedTuple):
+    """The wrench a loop cut transmits to the body of its second frame.
+
+    Attributes:
+        name: ``"frame1~frame2"``.
+        force_N: Force, world axes [N].
+        moment_Nm: Moment about the second frame's origin, world axes [N m].
+    """
+
+    name: str
+    force_N: np.ndarray
+    moment_Nm: np.ndarray
+
+
+class ElastostaticResult(NamedTuple):
+    """An equilibrium of the Orthoglide.
+
+    Attributes:
+        rho: Actuator values [m].
+        q: Configuration of the VJM model (read-only) [m, rad].
+        tcp: TCP position, world [m].
+        platform_rotation: Platform orientation (3x3, world from platform).
+        platform_rotation_rad: Rotation vector of the platform, ``log3`` of its orientation [rad].
+        elastic_energy_J: Energy stored in the springs [J].
+        spring_deflections: Spring name -> its joint values (``tx, ty, tz`` [m],
+            ``rx, ry, rz`` [rad] in the spring frame; actuators: the axial deflection [m]).
+        actuator_forces_N: Per leg, the actuator spring force on its carriage along the
+            actuator axis (positive in the direction of increasing rho) [N].
+        bar_axial_forces_N: Bar spring name -> axial force (tension positive) [N].
+        cut_wrenches: The wrench at every loop cut.
+        equilibrium: The generic solver's result (multipliers, residuals, iterations).
+    """
+
+    rho: np.ndarray
+    q: np.ndarray
+    tcp: np.ndarray
+    platform_rotation: np.ndarray
+    platform_rotation_rad: np.ndarray
+    elastic_energy_J: float
+    spring_deflections: dict[str, np.ndarray]
+    actuator_forces_N: np.ndarray
+    bar_axial_forces_N: dict[str, float]
+    cut_wrenches: tuple[CutWrench, ...]
+    equilibrium: Equilibrium
+
+
+class CartesianStiffness(NamedTuple):
+    """Stiffness of the platform at the TCP (world axes, actuators held).
+
+    Attributes:
+        matrix: 6x6 stiffness (force, moment) per (translation, rotation) [N/m, N/rad, N m/m, N m/rad].
+        compliance: Its inverse [m/N, ...].
+        translational: 3x3 force-to-translation stiffness with no moment applied,
+            the inverse of the translational compliance block [N/m].
+        translational_eigenvalues: Its eigenvalues, ascending [N/m].
+        translational_directions: Unit eigenvectors (columns) [-].
+    """
+
+    matrix: np.ndarray
+    compliance: np.ndarray
+    translational: np.ndarray
+    translational_eigenvalues: np.ndarray
+    translational_directions: np.ndarray
+
+
+def make_loads(
+    tcp_wrench: Sequence[float] | None = None,
+    gravity: Sequence[float] | None = None,
+    point_forces: Sequence[tuple[str, Sequence[float]]] = (),
+) -> Loads:
+    """Loads from a TCP wrench (FX, FY, FZ [N], MX, MY, MZ [N m], world), a gravity vector [m/s^2]
+    and point forces ``(frame name, (fx, fy, fz) [N])``.
+
+    Raises:
+        ElastostaticError: wrong number of components or non-finite values.
+    """
+    frames = []
+    if tcp_wrench is not None:
+        frames.append(FrameLoad("tcp", _vector(tcp_wrench, 6, "the TCP wrench (FX,FY,FZ,MX,MY,MZ)")))
+    for frame, force in point_forces:
+        frames.append(FrameLoad(frame, np.concatenate([_vector(force, 3, f"the force on {frame}"), np.zeros(3)])))
+    g = np.zeros(3) if gravity is None else _vector(gravity, 3, "gravity")
+    return Loads(g, tuple(frames))
+
+
+def _vector(values: Sequence[float], n: int, what: str) -> np.ndarray:
+    v = np.asarray(values, dtype=float)
+    if v.shape != (n,):
+        raise ElastostaticError(f"{what} needs {n} components, got {v.size}")
+    if not np.all(np.isfinite(v)):
+        raise ElastostaticError(f"{what} must be finite, got {v.tolist()}")
+    return v
+
+
+class ElastostaticModel:
+    """Elastostatic equilibria and stiffness of one Orthoglide.
+
+    Args:
+        geometry: The geometry (its ``stiffness`` gives the springs).
+        platform_on: Where the VJM tree hangs the platform (``x``, ``y``, ``z``, ``free``).
+        parallelogram_cut: Where each parallelogram loop is cut (``pa4`` or ``pa2``).
+    """
+
+    def __init__(self, geometry: Geometry, platform_on: str = "x", parallelogram_cut: str = "pa4") -> None:
+        self.geometry = geometry
+        self.vjm: VJMModel = build_vjm(geometry, platform_on, parallelogram_cut)
+        self.solver = ElastostaticSolver(self.vjm.chain, self.vjm.springs)
+        self.model = self.vjm.chain.model
+        self.data = self.model.createData()
+        self._tcp = self.vjm.chain.frame_id("tcp")
+        self._actuators = self.vjm.chain.actuated_q
+
+    def frame_id(self, name: str) -> int:
+        """Index of a frame of the VJM model (``tcp``, ``x_B``, ``y_bar1_mid``, ...)."""
+        return self.vjm.chain.frame_id(name)
+
+    def solve(self, rho: Sequence[float], loads: Loads = NO_LOAD, q0: np.ndarray | None = None, posture: str = "") -> ElastostaticResult:
+        """Equilibrium at actuator values ``rho`` [m] under ``loads``.
+
+        Args:
+            rho: Actuator values (x, y, z), paper coordinates [m].
+            loads: The loads (default none).
+            q0: Warm start (e.g. a nearby equilibrium; its actuators are replaced);
+                default: the PSS solution with the springs at zero.
+            posture: Name used in error messages.
+
+        Raises:
+            ActuatorRangeError, UnreachableError: from the PSS warm start.
+            ElastostaticError: singular posture, buckling or divergence (the message
+                names the posture).
+        """
+        rho = np.asarray(rho, dtype=float)
+        if rho.shape != (3,) or not np.all(np.isfinite(rho)):
+            raise ElastostaticError(f"rho must be three finite actuator values, got {np.ravel(rho).tolist()}")
+        if q0 is None:
+            q0 = initial_guess(self.vjm, rho)
+        else:
+            q0 = np.array(q0, dtype=float)
+            q0[self._actuators] = rho - self.geometry.L
+        try:
+            eq = self.solver.solve(q0, loads)
+        except ElastostaticError as exc:
+            where = posture or f"rho = {np.round(rho * 1e3, 6).tolist()} mm"
+            raise ElastostaticError(f"{where}: {exc}") from None
+        return self._result(rho, eq)
+
+    def _result(self, rho: np.ndarray, eq: Equilibrium) -> ElastostaticResult:
+        model, data = self.model, self.data
+        pin.framesForwardKinematics(model, data, eq.q)
+        placement = data.oMf[self._tcp]
+        deflections, bar_forces = {}, {}
+        actuator_forces = np.zeros(3)
+        for spring in self.vjm.springs:
+            theta = np.array(eq.q[spring.v])
+            deflections[spring.name] = theta
+            wrench = spring.stiffness @ theta
+            if spring.name.endswith("_actuator_spring"):
+                actuator_forces[LEGS.index(spring.name[0])] = -float(wrench[0])
+            else:
+                bar_forces[spring.name] = float(wrench[0])
+        cuts = tuple(CutWrench(name, world[:3], world[3:]) for name, _, world in self.solver.cut_wrenches(eq))
+        rotation = placement.rotation.copy()
+        return ElastostaticResult(
+            rho,
+            eq.q,
+            placement.translation.copy(),
+            rotation,
+            pin.log3(rotation),
+            eq.elastic_energy_J,
+            deflections,
+            actuator_forces,
+            bar_forces,
+            cuts,
+            eq,
+        )
+
+    def stiffness(self, result: ElastostaticResult) -> CartesianStiffness:
+        """Cartesian stiffness of the platform at the TCP, at an equilibrium.
+
+        Raises:
+            ElastostaticError: the posture is singular (the compliance loses rank).
+        """
+        C = self.solver.compliance(np.asarray(result.q), "tcp")
+        eigenvalues = np.linalg.eigvalsh(C)
+        if eigenvalues[0] <= 1e-12 * eigenvalues[-1]:
+            raise ElastostaticError("singular compliance: the posture is singular")
+        K = np.linalg.inv(C)
+        K = 0.5 * (K + K.T)
+        Kt = np.linalg.inv(C[:3, :3])
+        Kt = 0.5 * (Kt + Kt.T)
+        values, vectors = np.linalg.eigh(Kt)
+        if values[0] <= 0.0:
+            raise ElastostaticError("the translational stiffness is not positive definite: a singular posture")
+        return CartesianStiffness(K, C, Kt, values, vectors)
