@@ -41,6 +41,23 @@ def test_monte_carlo_run_is_reproducible_whatever_the_jobs():
     assert len(one["std_mm"]) == 6
 
 
+def test_monte_carlo_batched_fit_is_reproducible_whatever_the_jobs_and_chunks():
+    kwargs = dict(trials=7, seed=11, tilt_deg=0.05, method="nonlinear")
+    one = monte_carlo.run(jobs=1, chunk=7, **kwargs)
+    two = monte_carlo.run(jobs=2, chunk=3, **kwargs)
+    np.testing.assert_array_equal(one["errors_mm"], two["errors_mm"])
+    # Noise-free six-parameter machines: the fit recovers them (errors at rounding, mm).
+    exact = monte_carlo.run(trials=3, seed=2, sigma_mm=1e-9, method="nonlinear")
+    assert np.max(np.abs(exact["errors_mm"])) < 1e-6
+
+
+def test_monte_carlo_refuses_bad_counts(capsys):
+    with pytest.raises(SystemExit) as info:
+        monte_carlo.main(["--trials", "1"])
+    assert info.value.code == 2
+    assert "--trials must be at least 2" in capsys.readouterr().err
+
+
 def test_monte_carlo_fixed_tilt_biases_the_combinations():
     clean = monte_carlo.run(trials=20, seed=1, method="linear", sigma_mm=1e-4)
     tilted = monte_carlo.run(trials=20, seed=1, method="linear", sigma_mm=1e-4, fixed_tilt_deg=0.1)
