@@ -17,10 +17,15 @@ The only module that imports meshcat. :func:`build_scene` draws on any
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import io
 import math
+import os
+import signal
 import subprocess
+import sys
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import NamedTuple
 
 import meshcat
@@ -264,41 +269,103 @@ def build_scene(
 
 
 class MeshcatServer:
-    """A local meshcat server that is shut down for sure (use as a context manager).
+    """A local meshcat server that dies with this process (use as a context manager).
 
-    meshcat 0.3.2's ``Visualizer.close`` raises ``AttributeError``; this closes the
-    zmq socket and terminates the server process itself.
+    The server is :mod:`orthoglide_pin.meshcat_server` (meshcat's bridge, listening on
+    ``host`` only), started in its own session (a terminal's Ctrl-C reaches only this
+    process, which then shuts it down) and, on Linux, with a parent-death signal: it is
+    killed when this process ends, however it ends (even by SIGKILL). ``close`` (or the
+    end of the ``with`` block) terminates it at once.
+
+    Args:
+        host: Interface the web server listens on (default 127.0.0.1: this machine only).
+
+    Raises:
+        OrthoglideError: the server did not start.
     """
 
-    def __init__(self) -> None:
-        # meshcat prints its URL on creation; callers print it when the user needs it.
-        with contextlib.redirect_stdout(io.StringIO()):
-            self.vis = meshcat.Visualizer()
+    def __init__(self, host: str = "127.0.0.1") -> None:
+        self.process = _start_server_process(host)
+        try:
+            zmq_url, self.web_url = _server_urls(self.process)
+            # meshcat prints its URL on connecting; callers print it when the user needs it.
+            with contextlib.redirect_stdout(io.StringIO()):
+                self.vis = meshcat.Visualizer(zmq_url=zmq_url)
+        except BaseException:
+            _stop(self.process)
+            raise
 
     @property
     def url(self) -> str:
-        return self.vis.url()
+        return self.web_url
 
     def close(self) -> None:
-        window = self.vis.window
-        try:
-            window.zmq_socket.close(linger=0)
-        except Exception:  # noqa: BLE001 - the socket may already be gone
-            pass
-        proc: subprocess.Popen | None = getattr(window, "server_proc", None)
-        if proc is not None and proc.poll() is None:
-            proc.terminate()
-            try:
-                proc.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait(timeout=10)
+        window = getattr(getattr(self, "vis", None), "window", None)
+        if window is not None:
+            with contextlib.suppress(Exception):  # the socket may already be gone
+                window.zmq_socket.close(linger=0)
+        _stop(self.process)
 
     def __enter__(self) -> MeshcatServer:
         return self
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+def _die_with_parent(parent: int):
+    """A ``preexec_fn`` asking Linux to SIGKILL the child when ``parent`` ends."""
+
+    def preexec() -> None:
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+        if os.getppid() != parent:  # the parent ended before the prctl call
+            os._exit(1)
+
+    return preexec
+
+
+def _start_server_process(host: str) -> subprocess.Popen:
+    script = Path(__file__).with_name("meshcat_server.py")
+    isolate = ["-P"] if sys.version_info >= (3, 11) else ["-I"]  # not the package folder on sys.path
+    env = dict(os.environ, PYTHONPATH=str(Path(meshcat.__file__).resolve().parents[1]))
+    try:
+        return subprocess.Popen(
+            [sys.executable, *isolate, "-u", str(script), "--host", host],
+            stdin=subprocess.DEVNULL,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.DEVNULL,
+            env=env,
+            start_new_session=True,
+            preexec_fn=_die_with_parent(os.getpid()) if sys.platform.startswith("linux") else None,
+        )
+    except OSError as exc:
+        raise OrthoglideError(f"cannot start the meshcat server: {exc.strerror}") from None
+
+
+def _server_urls(process: subprocess.Popen) -> tuple[str, str]:
+    urls: dict[str, str] = {}
+    while len(urls) < 2:
+        line = process.stdout.readline().decode("utf-8", "replace").strip()
+        if not line:
+            raise OrthoglideError(f"the meshcat server stopped before it started (exit code {process.wait()})")
+        key, _, value = line.partition("=")
+        if key in ("zmq_url", "web_url"):
+            urls[key] = value
+    process.stdout.close()
+    return urls["zmq_url"], urls["web_url"]
+
+
+def _stop(process: subprocess.Popen) -> None:
+    if process.poll() is None:
+        process.terminate()
+        try:
+            process.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            process.kill()
+            process.wait(timeout=10)
+    if process.stdout is not None:
+        process.stdout.close()
 
 
 def static_page(vis: meshcat.Visualizer, caption: str | None = None) -> str:

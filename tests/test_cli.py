@@ -50,11 +50,11 @@ def test_geometry_file_is_used(capsys, tmp_path):
     "content, fragment",
     [("L_mmm: 3\n", "unknown key"), ("L_mm: .nan\n", "not finite"), ("dL_mm: [1, 2]\n", "list of 3")],
 )
-def test_bad_geometry_file_is_one_line_and_exit_2(capsys, tmp_path, content, fragment):
+def test_bad_geometry_file_is_one_line_and_exit_1(capsys, tmp_path, content, fragment):
     path = tmp_path / "g.yaml"
     path.write_text(content)
     code, out, err = run(capsys, "postures", "--geometry", str(path))
-    assert code == 2 and out == ""
+    assert code == 1 and out == ""
     assert len(err.strip().splitlines()) == 1 and fragment in err
 
 
@@ -64,6 +64,6 @@ def test_urdf_command_writes_and_refuses_to_overwrite(capsys, tmp_path):
     assert (tmp_path / "orthoglide.urdf").read_text() == generate_urdf(PROTOTYPE)
     (tmp_path / "orthoglide.urdf").write_text("keep me")
     code, _, err = run(capsys, "urdf", "--out", str(tmp_path))
-    assert code == 2 and "refusing to overwrite" in err
+    assert code == 1 and "refusing to overwrite" in err
     assert (tmp_path / "orthoglide.urdf").read_text() == "keep me"
     assert run(capsys, "urdf", "--out", str(tmp_path), "--force")[0] == 0

@@ -39,7 +39,7 @@ def test_compare_table_and_bad_parameter(capsys):
     code, out, _ = run(capsys, "compare", "--samples", 0, "--grid", 2, "--params", "short_side_diff_z")
     assert code == 0 and "TCP [mm]" in out and "short_side_diff_z" in out
     code, _, err = run(capsys, "compare", "--params", "drho_x")
-    assert code == 2 and "not error parameters" in err
+    assert code == 1 and "not error parameters" in err
 
 
 def test_simulate_then_calibrate_gets_the_truth_back(capsys, tmp_path):
@@ -60,7 +60,7 @@ def test_simulate_then_calibrate_gets_the_truth_back(capsys, tmp_path):
     # the input file is never modified, and simulate refuses to overwrite it
     before = readings.read_text()
     code, _, err = run(capsys, "simulate", "--out", readings)
-    assert code == 2 and "refusing to overwrite" in err
+    assert code == 1 and "refusing to overwrite" in err
     assert readings.read_text() == before
 
 
@@ -70,7 +70,7 @@ def test_simulate_with_noise_is_seeded(capsys, tmp_path):
     assert run(capsys, "simulate", "--sigma", 0.01, "--seed", 4, "--out", b)[0] == 0
     assert a.read_text().splitlines()[1:] == b.read_text().splitlines()[1:]
     code, _, err = run(capsys, "simulate", "--sigma", -1, "--out", tmp_path / "c.csv")
-    assert code == 2 and "sigma" in err
+    assert code == 1 and "sigma" in err
     assert not (tmp_path / "c.csv").exists()
 
 
@@ -96,9 +96,9 @@ def test_sensitivity_extended_reports_the_unidentifiable_directions(capsys):
 
 
 def test_sensitivity_bad_inputs(capsys):
-    assert run(capsys, "sensitivity", "--sigma", 0)[0] == 2
+    assert run(capsys, "sensitivity", "--sigma", 0)[0] == 1
     code, _, err = run(capsys, "sensitivity", "--params", "drho_q")
-    assert code == 2 and "unknown parameter" in err
+    assert code == 1 and "unknown parameter" in err
 
 
 def test_calibrate_paper_experiment_2_reproduces_table3(capsys):
@@ -114,16 +114,16 @@ def test_calibrate_paper_experiment_1_uses_the_differences(capsys):
     assert code == 0, err
     assert list(json.loads(out)["residuals_mm"]) == ["xy", "xz", "yx", "yz", "zx", "zy"]
     code, _, err = run(capsys, "calibrate", "--paper-experiment", 1)
-    assert code == 2 and "cannot identify" in err and len(err.strip().splitlines()) == 1
+    assert code == 1 and "cannot identify" in err and len(err.strip().splitlines()) == 1
     code, _, err = run(capsys, "calibrate", "--paper-experiment", 4)
-    assert code == 2
+    assert code == 1
 
 
 def test_calibrate_refuses_a_malformed_file(capsys, tmp_path):
     path = tmp_path / "bad.csv"
     path.write_text("reading,value\nxy+,1\n")
     code, out, err = run(capsys, "calibrate", path)
-    assert code == 2 and out == "" and "value_mm" in err
+    assert code == 1 and out == "" and "value_mm" in err
     assert path.read_text() == "reading,value\nxy+,1\n"
 
 
@@ -138,4 +138,4 @@ def test_simulate_with_gauges_on_the_bar_surface(capsys, tmp_path):
     difference = read_readings(bar) - read_readings(mid)
     assert 1e-7 < np.max(np.abs(difference)) < 1e-4  # a point tip on a 6 mm bar: off-centre contact
     assert {"# gauge_model: bar_surface", "# bar_radius_mm: 6"} <= set(bar.read_text().splitlines())  # the measurement header
-    assert run(capsys, "simulate", "--bar-radius", 0, "--out", tmp_path / "x.csv")[0] == 2
+    assert run(capsys, "simulate", "--bar-radius", 0, "--out", tmp_path / "x.csv")[0] == 1

@@ -5,6 +5,7 @@ import pytest
 from orthoglide_pin import PROTOTYPE
 from orthoglide_pin.cli import main
 from orthoglide_pin.errors import OrthoglideError
+from orthoglide_pin.files import FOLDER_MARKER
 from orthoglide_pin.report import plots as plots_module
 from orthoglide_pin.report.report import QUICK, write_report
 
@@ -51,10 +52,10 @@ def test_report_refuses_an_existing_folder(tmp_path, capsys):
     out = tmp_path / "rep"
     out.mkdir()
     (out / "mine.txt").write_text("keep")
-    assert main(["report", "--out", str(out), "--quick"]) == 2
+    assert main(["report", "--out", str(out), "--quick"]) == 1
     assert "refusing" in capsys.readouterr().err
     assert (out / "mine.txt").read_text() == "keep"
-    with pytest.raises(OrthoglideError, match="not writable|missing"):
+    with pytest.raises(OrthoglideError, match="not writable|missing|does not exist"):
         write_report(tmp_path / "no" / "such" / "rep", PROTOTYPE, settings=QUICK)
     with pytest.raises(OrthoglideError, match="sigma"):
         write_report(tmp_path / "rep2", PROTOTYPE, sigma_mm=-1, settings=QUICK)
@@ -72,6 +73,7 @@ def test_an_interrupted_report_leaves_no_half_folder_and_keeps_the_old_one(tmp_p
     # an older report survives an interrupted --force run
     out.mkdir()
     (out / "report.md").write_text("older report")
+    (out / FOLDER_MARKER).write_text('{"files": ["report.md"]}')  # a report this package wrote
     with pytest.raises(KeyboardInterrupt):
         write_report(out, PROTOTYPE, force=True, settings=QUICK)
     assert (out / "report.md").read_text() == "older report"

@@ -115,10 +115,16 @@ def test_bad_scene_arguments():
             )
 
 
-def test_server_shuts_down():
+def test_server_shuts_down_and_listens_on_this_machine_only():
+    import psutil
+
     srv = viewer.MeshcatServer()
-    proc = srv.vis.window.server_proc
+    proc = srv.process
     assert proc.poll() is None
+    port = int(re.search(r":(\d+)/static/$", srv.url).group(1))
+    listening = {c.laddr for c in psutil.Process(proc.pid).net_connections(kind="tcp") if c.status == psutil.CONN_LISTEN}
+    assert ("127.0.0.1", port) in listening, listening
+    assert all(address.ip == "127.0.0.1" for address in listening), listening
     srv.close()
     assert proc.poll() is not None
 
@@ -130,12 +136,12 @@ def test_view_cli_writes_a_static_page_and_leaves_no_server(tmp_path, capsys):
     html = page.read_text()
     assert "<html>" in html and "drho_x" in html
     assert meshcat_children() == before
-    assert main(["view", "--html", str(page)]) == 2  # refuses to overwrite
+    assert main(["view", "--html", str(page)]) == 1  # refuses to overwrite
     assert "refusing to overwrite" in capsys.readouterr().err
     assert page.read_text() == html
-    assert main(["view", "--html", str(page), "--force", "--posture", "Nowhere"]) == 2
-    assert main(["view", "--html", str(tmp_path / "missing" / "x.html")]) == 2
-    assert main(["view", "--html", str(tmp_path / "k.html"), "--param", "drho_x", "--exaggerate", "-1"]) == 2
+    assert main(["view", "--html", str(page), "--force", "--posture", "Nowhere"]) == 1
+    assert main(["view", "--html", str(tmp_path / "missing" / "x.html")]) == 1
+    assert main(["view", "--html", str(tmp_path / "k.html"), "--param", "drho_x", "--exaggerate", "-1"]) == 1
     assert meshcat_children() == before
     assert not (tmp_path / "k.html").exists()
 
@@ -190,46 +196,118 @@ def test_static_page_renders_the_mechanism_in_a_real_headless_browser(tmp_path):
         assert strong.sum() > 100, f"no carriage of colour channel {channel} in the screenshot"
 
 
-def meshcat_servers() -> set[int]:
-    """Every meshcat server process on the machine."""
-    found = set()
-    for entry in Path("/proc").iterdir():
-        if entry.name.isdigit():
-            try:
-                cmdline = (entry / "cmdline").read_bytes().decode(errors="replace")
-            except OSError:
-                continue
-            if "meshcat" in cmdline and "server" in cmdline:
-                found.add(int(entry.name))
-    return found
+def children(pid: int) -> list:
+    """The live child processes of ``pid`` (psutil handles; pid reuse is detected)."""
+    import psutil
+
+    try:
+        return psutil.Process(pid).children(recursive=True)
+    except psutil.NoSuchProcess:
+        return []
 
 
-def test_live_view_serves_until_ctrl_c_then_shuts_the_server_down():
-    import signal
+def wait_until_gone(processes: list, timeout: float = 30.0) -> list:
+    """Wait for the processes to end (psutil waits on each; no fixed sleep); return the survivors."""
+    import psutil
+
+    _, alive = psutil.wait_procs(processes, timeout=timeout)
+    return alive
+
+
+def start_view(*options: str) -> subprocess.Popen:
     import sys
-    import time
 
-    before = meshcat_servers()
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "orthoglide_pin", "view", "--posture", "YMin"],
+    return subprocess.Popen(
+        [sys.executable, "-m", "orthoglide_pin", "view", *options],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
     )
+
+
+def read_until(stream, marker: str) -> str:
+    """Lines of ``stream`` up to the first holding ``marker`` (or its end)."""
+    lines = []
+    for line in stream:
+        lines.append(line)
+        if marker in line:
+            break
+    return "".join(lines)
+
+
+def test_live_view_serves_until_ctrl_c_then_shuts_the_server_down():
+    import signal
+
+    proc = start_view("--posture", "YMin")
     try:
-        line = ""
-        deadline = time.monotonic() + 120
-        while "Ctrl-C" not in line and time.monotonic() < deadline:
-            line = proc.stdout.readline()
-            if not line and proc.poll() is not None:
-                break
-        assert re.search(r"meshcat scene at http://127\.0\.0\.1:\d+/static/ \(posture: YMin\)", line), line
-        assert meshcat_servers() - before, "no meshcat server is running while the scene is served"
+        text = read_until(proc.stdout, "Ctrl-C")  # the event: the URL is announced
+        assert re.search(r"meshcat scene at http://127\.0\.0\.1:\d+/static/ \(posture: YMin\)", text), text
+        servers = [c for c in children(proc.pid) if "meshcat" in " ".join(c.cmdline())]
+        assert servers, "no meshcat server is running while the scene is served"
         proc.send_signal(signal.SIGINT)
-        assert proc.wait(timeout=30) == 0
+        assert proc.wait(timeout=60) == 0
+        assert "Traceback" not in proc.stderr.read()
+        assert wait_until_gone(servers) == []
     finally:
         if proc.poll() is None:
             proc.kill()
             proc.wait()
-    time.sleep(0.5)
-    assert meshcat_servers() - before == set()
+        proc.stdout.close()
+        proc.stderr.close()
+
+
+@pytest.mark.parametrize("signum", ["SIGINT", "SIGTERM"])
+def test_a_signal_while_the_server_starts_leaves_no_server_and_no_traceback(signum):
+    """Issue 11 item 4: interrupted as soon as the server process exists (the event)."""
+    import signal
+    import time
+
+    import psutil
+
+    proc = start_view("--posture", "Zero")
+    try:
+        servers: list = []
+        while not servers and proc.poll() is None:  # the event: a server child appears
+            servers = [c for c in children(proc.pid) if "meshcat" in " ".join(c.cmdline())]
+            time.sleep(0.002)  # a polling interval, not a wait for something to have happened
+        proc.send_signal(getattr(signal, signum))
+        code = proc.wait(timeout=60)
+        err = proc.stderr.read()
+        assert code in (0, 128 + getattr(signal, signum)), err  # 0: it was already serving
+        assert "Traceback" not in err, err
+        assert wait_until_gone(servers) == [], "a meshcat server outlived the command"
+        for server in servers:
+            assert not server.is_running()
+    except psutil.NoSuchProcess:  # a server that ended while being inspected: fine
+        pass
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+        proc.stdout.close()
+        proc.stderr.close()
+
+
+def test_the_server_dies_with_its_parent_even_on_sigkill():
+    import signal
+    import sys
+
+    import psutil
+
+    code = (
+        "from orthoglide_pin.viewer import MeshcatServer\n"
+        "server = MeshcatServer()\n"
+        "print(server.process.pid, flush=True)\n"
+        "import time; time.sleep(600)\n"
+    )
+    proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+    try:
+        server = psutil.Process(int(proc.stdout.readline()))
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(timeout=30)
+        assert wait_until_gone([server]) == [], "the meshcat server survived its parent's SIGKILL"
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+        proc.stdout.close()

@@ -1,7 +1,8 @@
 """Command-line interface: ``orthoglide <command> ...``.
 
 Every number printed names its unit; ``--json`` prints exactly one JSON object with
-lengths in mm. Errors from the package become one line on stderr and exit code 2.
+lengths in mm. Errors from the package become one line on stderr (JSON with ``--json``)
+and exit code 1; usage errors exit with 2 (:data:`EPILOG`).
 
 Each subcommand is a module of this package with ``add_parser(subparsers)`` (which sets
 ``handler``) and ``run(args)``; :data:`COMMANDS` lists them in ``--help`` order. A new
@@ -11,11 +12,16 @@ command is a new module plus one entry there.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
+import json
 import os
+import signal
 import sys
+import threading
 from collections.abc import Sequence
 
+from .. import __version__
 from ..errors import OrthoglideError
 
 #: The subcommand modules of this package, in ``--help`` order.
@@ -31,30 +37,102 @@ COMMANDS = (
 )
 
 
+#: Exit status of a failure of the input or of the computation (one line on stderr).
+EXIT_FAILURE = 1
+#: Exit status of a usage error (argparse's).
+EXIT_USAGE = 2
+#: Exit status after SIGINT (Ctrl-C) and SIGTERM: 128 + the signal number.
+EXIT_SIGINT, EXIT_SIGTERM = 128 + signal.SIGINT, 128 + signal.SIGTERM
+
+EPILOG = (
+    "exit status: 0 success; 1 the input or the computation failed (one line on stderr, "
+    'JSON {"error": ...} with --json); 2 usage error; 130 / 143 interrupted by SIGINT / SIGTERM '
+    "(nothing partial is left)."
+)
+
+
+class Terminated(BaseException):
+    """SIGTERM, raised where the main thread is (like KeyboardInterrupt for SIGINT)."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with usage errors as JSON on stderr when ``--json`` is on the command line."""
+
+    json_errors = False  # set by main() for the run
+
+    def error(self, message: str):
+        if _Parser.json_errors:
+            self.exit(EXIT_USAGE, json.dumps({"error": f"{self.prog}: {message}", "usage": self.format_usage().strip()}) + "\n")
+        super().error(message)
+
+
 def get_argument_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``orthoglide`` command."""
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="orthoglide",
         description="Full multibody model and calibration study of the Orthoglide (Pinocchio).",
+        epilog=EPILOG,
     )
+    parser.add_argument("--version", action="version", version=f"orthoglide {__version__}")
     subparsers = parser.add_subparsers(dest="command", required=True)
     for name in COMMANDS:
         importlib.import_module(f"{__name__}.{name}").add_parser(subparsers)
     return parser
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """Run the CLI; returns the exit code."""
-    parser = get_argument_parser()
-    args = parser.parse_args(argv)
+def _stop(signum: int, frame) -> None:
+    # The first signal stops the run; later ones are ignored so that its clean-up finishes.
+    for s in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(s, signal.SIG_IGN)
+    raise KeyboardInterrupt if signum == signal.SIGINT else Terminated
+
+
+@contextlib.contextmanager
+def _signals_stop_the_run():
+    """SIGINT and SIGTERM raise in the main thread (also where SIGINT was inherited as ignored)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = {s: signal.signal(s, _stop) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
-        return args.handler(args)
+        yield
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+
+
+def _error(message: str, as_json: bool) -> None:
+    if as_json:
+        print(json.dumps({"error": message}), file=sys.stderr)
+    else:
+        print(f"orthoglide: error: {message}", file=sys.stderr)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the CLI; returns the exit code (see :data:`EPILOG`)."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    as_json = "--json" in argv
+    parser = get_argument_parser()
+    _Parser.json_errors = as_json
+    try:
+        args = parser.parse_args(argv)
+    finally:
+        _Parser.json_errors = False
+    try:
+        with _signals_stop_the_run():
+            return args.handler(args)
     except OrthoglideError as exc:
-        print(f"orthoglide: error: {exc}", file=sys.stderr)
-        return 2
+        _error(" ".join(str(exc).split()), as_json)  # one line, whatever the message held
+        return EXIT_FAILURE
     except BrokenPipeError:  # output piped into `head` and the like: not an error
         sys.stdout = open(os.devnull, "w")  # noqa: SIM115 - keep Python's exit flush quiet
         return 0
+    except KeyboardInterrupt:
+        _error("interrupted (SIGINT); nothing partial was left", as_json)
+        return EXIT_SIGINT
+    except Terminated:
+        _error("terminated (SIGTERM); nothing partial was left", as_json)
+        return EXIT_SIGTERM
 
 
 if __name__ == "__main__":  # pragma: no cover

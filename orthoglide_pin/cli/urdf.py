@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
-from ..errors import OrthoglideError
 from .common import add_geometry, geometry_from_args
 
 
@@ -18,19 +18,9 @@ def add_parser(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from pathlib import Path
-
     from ..machine.urdf import write_model_files
 
     geometry = geometry_from_args(args)
-    out = Path(args.out)
-    targets = [out / "orthoglide.urdf", out / "orthoglide.yaml"]
-    existing = [str(t) for t in targets if t.exists()]
-    if existing and not args.force:
-        raise OrthoglideError(f"refusing to overwrite {', '.join(existing)} (use --force)")
-    try:
-        for path in write_model_files(out, geometry):
-            print(f"wrote {path}")
-    except OSError as exc:
-        raise OrthoglideError(f"cannot write into {out}: {exc.strerror}") from None
+    for path in write_model_files(Path(args.out), geometry, force=args.force):
+        print(f"wrote {path}")
     return 0

@@ -6,6 +6,7 @@ import argparse
 import os
 
 from ..errors import OrthoglideError
+from . import Terminated
 from .common import add_geometry, geometry_from_args
 
 
@@ -24,20 +25,19 @@ def add_parser(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    import signal
     import time
     from pathlib import Path
 
     geometry = geometry_from_args(args)
     target = Path(args.html) if args.html else None
+    from ..files import check_file_target, write_text_atomically
+
     if target is not None:
         # Refuse before any server starts: nothing to clean up, nothing clobbered.
-        if target.exists() and not args.force:
-            raise OrthoglideError(f"refusing to overwrite {target} (use --force)")
+        check_file_target(args.html, args.force)
         folder = target.parent if str(target.parent) else Path(".")
-        if not folder.is_dir() or not os.access(folder, os.W_OK):
-            raise OrthoglideError(f"cannot write {target}: folder {folder} is missing or not writable")
-    from ..files import write_text_atomically
+        if not os.access(folder, os.W_OK):
+            raise OrthoglideError(f"cannot write {target}: folder {folder} is not writable")
     from ..viewer import MeshcatServer, build_scene, check_scene_arguments, static_page
 
     check_scene_arguments(geometry, args.posture, args.animate, args.param, args.exaggerate)
@@ -53,18 +53,12 @@ def run(args: argparse.Namespace) -> int:
             print(f"wrote {target} ({len(html) / 1e6:.1f} MB, opens without a server)")
             return 0
 
-        def stop(signum, frame):  # also where SIGINT was inherited as ignored (background jobs, CI)
-            raise KeyboardInterrupt
-
-        previous = {s: signal.signal(s, stop) for s in (signal.SIGINT, signal.SIGTERM)}
-        try:
-            # Announced only once Ctrl-C is handled, so that an early one still shuts down cleanly.
+        # main() turns SIGINT and SIGTERM into exceptions before the URL is announced, so
+        # an early Ctrl-C also shuts the server down; here either is the normal stop.
+        try:  # announced inside: a signal right after the announcement is a normal stop too
             print(f"meshcat scene at {server.url} (posture: {info.posture}); Ctrl-C to stop", flush=True)
             while True:
                 time.sleep(3600)
-        except KeyboardInterrupt:
-            print("stopping the meshcat server")
-        finally:
-            for s, handler in previous.items():
-                signal.signal(s, handler)
+        except (KeyboardInterrupt, Terminated):
+            print("stopping the meshcat server", flush=True)
     return 0

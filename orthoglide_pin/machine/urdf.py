@@ -28,6 +28,7 @@ import numpy as np
 import pinocchio as pin
 import yaml
 
+from ..files import OutputError, check_file_target, write_text_atomically
 from .geometry import LEGS, PARAMETERS, PROTOTYPE, Geometry
 
 #: Committed files for the prototype geometry.
@@ -397,11 +398,25 @@ def generate_sidecar() -> str:
     return header + yaml.safe_dump(data, sort_keys=False, default_flow_style=None)
 
 
-def write_model_files(directory: Path, geometry: Geometry = PROTOTYPE, stem: str = "orthoglide") -> tuple[Path, Path]:
-    """Write ``<stem>.urdf`` and ``<stem>.yaml`` into ``directory``; return their paths."""
-    directory.mkdir(parents=True, exist_ok=True)
+def write_model_files(directory: Path, geometry: Geometry = PROTOTYPE, stem: str = "orthoglide", force: bool = True) -> tuple[Path, Path]:
+    """Write ``<stem>.urdf`` and ``<stem>.yaml`` into ``directory``; return their paths.
+
+    Each file is written atomically; an existing one is replaced only when ``force`` and
+    only if it is a regular file (see :mod:`orthoglide_pin.files`).
+
+    Raises:
+        OrthoglideError: a target may not be replaced, or cannot be written.
+    """
+    directory = Path(directory)
     urdf_path = directory / f"{stem}.urdf"
     sidecar_path = directory / f"{stem}.yaml"
-    urdf_path.write_text(generate_urdf(geometry))
-    sidecar_path.write_text(generate_sidecar())
+    if directory.is_dir():  # refuse before writing either file
+        for path in (urdf_path, sidecar_path):
+            check_file_target(path, force)
+    try:
+        directory.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OutputError(f"cannot create the folder {directory}: {exc.strerror}") from None
+    write_text_atomically(urdf_path, generate_urdf(geometry), force=force)
+    write_text_atomically(sidecar_path, generate_sidecar(), force=force)
     return urdf_path, sidecar_path

@@ -6,22 +6,21 @@ numbers and times the sections, writes ``report.md``, renders the same Markdown 
 ``report.html`` (markdown-it-py) and gathers every section's numbers in ``report.json``.
 
 The report is built in a temporary folder beside the target and renamed into place at
-the end: an interrupted run leaves no half report, and an older report is replaced only
-once the new one is complete.
+the end (:func:`orthoglide_pin.files.new_folder`): an interrupted run leaves no half
+report, and an older report (one this package wrote) is replaced only once the new one
+is complete.
 """
 
 from __future__ import annotations
 
 import json
-import os
-import shutil
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
-from ..errors import OrthoglideError
+from ..files import new_folder
 from ..machine.geometry import Geometry
 from ..study.covariance import check_sigma
 from . import markdown as md
@@ -60,32 +59,18 @@ def write_report(
 ) -> Path:
     """Write the report folder ``out``; refuse an existing one unless ``force``.
 
+    The folder is reserved at the start and filled in a private folder renamed into
+    place at the end (:func:`orthoglide_pin.files.new_folder`): an interrupted run leaves
+    nothing, and ``force`` replaces only a folder this package wrote.
+
     Raises:
-        OrthoglideError: existing folder without ``force``, unwritable parent, bad sigma.
+        OrthoglideError: existing folder without ``force``, a folder this package did not
+            write (with ``force``), unwritable parent, bad sigma.
     """
     check_sigma(sigma_mm)
-    out = Path(out)
-    if out.exists() and not force:
-        raise OrthoglideError(f"refusing to write into the existing {out} (use --force)")
-    parent = out.parent if str(out.parent) else Path(".")
-    if not parent.is_dir() or not os.access(parent, os.W_OK):
-        raise OrthoglideError(f"cannot write {out}: folder {parent} is missing or not writable")
-    tmp = parent / f".{out.name}.partial-{os.getpid()}"
-    shutil.rmtree(tmp, ignore_errors=True)
-    tmp.mkdir()
-    try:
-        _build(tmp, geometry, sigma_mm, settings, geometry_source, stream)
-        if out.exists():
-            backup = parent / f".{out.name}.old-{os.getpid()}"
-            os.replace(out, backup)
-            os.replace(tmp, out)
-            shutil.rmtree(backup, ignore_errors=True)
-        else:
-            os.replace(tmp, out)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
-    return out
+    with new_folder(out, force=force, kind="report") as folder:
+        _build(folder, geometry, sigma_mm, settings, geometry_source, stream)
+    return Path(out)
 
 
 def section_name(function) -> str:
@@ -105,7 +90,11 @@ def build_sections(context: ReportContext, settings: ReportSettings, sections=SE
         name = section_name(function)
         print(f"[{k}/{len(sections) + 1}] {name} ...", file=stream, end="", flush=True)
         start = time.perf_counter()
-        result = function(context, settings)
+        try:
+            result = function(context, settings)
+        except BaseException:
+            print(" stopped", file=stream, flush=True)  # the error message gets a line of its own
+            raise
         seconds = time.perf_counter() - start
         print(f" {seconds:.1f} s" if result is not None else " left out by the settings", file=stream, flush=True)
         if result is not None:

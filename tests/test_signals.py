@@ -1,0 +1,77 @@
+"""SIGINT and SIGTERM during a run: no traceback, nothing partial, exit 130 / 143.
+
+Each test starts the CLI as its own subprocess in ``tmp_path``, waits for an event the
+command prints (a progress line), signals it, and looks only at that folder and process.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+
+def start(cwd, *args: str) -> subprocess.Popen:
+    return subprocess.Popen(
+        [sys.executable, "-m", "orthoglide_pin", *args],
+        cwd=cwd,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env={**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])},
+    )
+
+
+def read_until(stream, marker: str) -> str:
+    """Characters of ``stream`` up to ``marker`` (the progress lines end without a newline)."""
+    seen = ""
+    while marker not in seen:
+        char = stream.read(1)
+        if not char:
+            break
+        seen += char
+    return seen
+
+
+@pytest.mark.parametrize("signum, code", [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
+def test_a_signal_during_report_leaves_nothing_and_no_traceback(tmp_path, signum, code):
+    proc = start(tmp_path, "report", "--quick", "--out", "rep")
+    try:
+        seen = read_until(proc.stderr, "[2/")  # the event: the run is under way, files being made
+        assert "[2/" in seen, seen
+        proc.send_signal(signum)
+        out, err = proc.communicate(timeout=120)
+        err = seen + err
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == code, err
+    assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
+    assert err.rstrip().splitlines()[-1].startswith("orthoglide: error: ")
+    assert sorted(p.name for p in tmp_path.iterdir()) == []  # no report, no partial folder
+
+
+def test_a_signal_during_report_keeps_the_previous_report(tmp_path):
+    from orthoglide_pin.files import FOLDER_MARKER
+
+    old = tmp_path / "rep"
+    old.mkdir()
+    (old / "report.md").write_text("previous")
+    (old / FOLDER_MARKER).write_text('{"files": ["report.md"]}')
+    proc = start(tmp_path, "report", "--quick", "--force", "--out", "rep")
+    try:
+        assert "[2/" in read_until(proc.stderr, "[2/")
+        proc.send_signal(signal.SIGTERM)
+        proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == 143
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["rep"]
+    assert (old / "report.md").read_text() == "previous"
