@@ -44,12 +44,14 @@ def test_a_signal_during_report_leaves_nothing_and_no_traceback(tmp_path, signum
         seen = read_until(proc.stderr, "[2/")  # the event: the run is under way, files being made
         assert "[2/" in seen, seen
         proc.send_signal(signum)
-        out, err = proc.communicate(timeout=120)
-        err = seen + err
+        proc.wait(timeout=120)
+        err = seen + proc.stderr.read()  # not communicate(): it would skip what read() buffered
     finally:
         if proc.poll() is None:
             proc.kill()
             proc.wait()
+        proc.stdout.close()
+        proc.stderr.close()
     assert proc.returncode == code, err
     assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
     assert err.rstrip().splitlines()[-1].startswith("orthoglide: error: ")
@@ -67,11 +69,13 @@ def test_a_signal_during_report_keeps_the_previous_report(tmp_path):
     try:
         assert "[2/" in read_until(proc.stderr, "[2/")
         proc.send_signal(signal.SIGTERM)
-        proc.communicate(timeout=120)
+        proc.wait(timeout=120)
     finally:
         if proc.poll() is None:
             proc.kill()
             proc.wait()
+        proc.stdout.close()
+        proc.stderr.close()
     assert proc.returncode == 143
     assert sorted(p.name for p in tmp_path.iterdir()) == ["rep"]
     assert (old / "report.md").read_text() == "previous"

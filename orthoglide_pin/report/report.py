@@ -88,9 +88,9 @@ def build_sections(context: ReportContext, settings: ReportSettings, sections=SE
     done = []
     for k, function in enumerate(sections, start=1):
         name = section_name(function)
-        print(f"[{k}/{len(sections) + 1}] {name} ...", file=stream, end="", flush=True)
         start = time.perf_counter()
         try:
+            print(f"[{k}/{len(sections) + 1}] {name} ...", file=stream, end="", flush=True)
             result = function(context, settings)
         except BaseException:
             print(" stopped", file=stream, flush=True)  # the error message gets a line of its own
