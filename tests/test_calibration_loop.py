@@ -121,7 +121,7 @@ def test_an_estimate_smaller_than_its_std_says_so(capsys, tmp_path):
 
 def test_paper_experiment_1_suggests_the_set_that_works(capsys):
     code, _, err = run(capsys, "calibrate", "--paper-experiment", "1")
-    assert code == 2 and "rank 5 < 6" in err and "--params rho" in err and len(err.strip().splitlines()) == 1
+    assert code == 1 and "rank 5 < 6" in err and "--params rho" in err and len(err.strip().splitlines()) == 1
     code, out, err = run(capsys, "calibrate", "--paper-experiment", "1", "--params", "rho", "--json")
     assert code == 0, err
 
@@ -158,7 +158,7 @@ def test_a_flag_contradicting_the_header_is_refused(capsys, tmp_path, simulate_f
     assert run(capsys, "simulate", "--out", readings, *simulate_flags)[0] == 0
     written = tmp_path / "calibrated.yaml"
     code, out, err = run(capsys, "calibrate", readings, *calibrate_flags, "--write-geometry", written)
-    assert code == 2 and message in err and len(err.strip().splitlines()) == 1 and out == ""
+    assert code == 1 and message in err and len(err.strip().splitlines()) == 1 and out == ""
     assert not written.exists()
 
 
@@ -168,7 +168,7 @@ def test_readings_taken_at_other_strokes_are_refused(capsys, tmp_path):
     readings = tmp_path / "r.csv"
     assert run(capsys, "simulate", "--geometry", short, "--out", readings)[0] == 0
     code, _, err = run(capsys, "calibrate", readings)
-    assert code == 2 and "strokes +50/-100 mm" in err
+    assert code == 1 and "strokes +50/-100 mm" in err
 
 
 def test_the_reported_bias_of_bar_readings_fitted_as_midline_is_gone(capsys, tmp_path):
@@ -245,7 +245,7 @@ def test_existing_calibrated_file_is_not_overwritten(capsys, tmp_path):
     target = tmp_path / "calibrated.yaml"
     target.write_text("mine: keep\n")
     code, out, err = run(capsys, "calibrate", readings, "--write-geometry", target)
-    assert code == 2 and "refusing to overwrite" in err and len(err.strip().splitlines()) == 1
+    assert code == 1 and "refusing to overwrite" in err and len(err.strip().splitlines()) == 1
     assert target.read_text() == "mine: keep\n"
     code, _, err = run(capsys, "calibrate", readings, "--write-geometry", target, "--force")
     assert code == 0, err
