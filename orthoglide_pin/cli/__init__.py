@@ -32,6 +32,8 @@ COMMANDS = (
     "simulate",
     "sensitivity",
     "calibrate",
+    "compensate",
+    "accuracy",
     "report",
     "view",
 )

@@ -1,0 +1,150 @@
+"""Compensation: the actuator commands that put a calibrated machine's TCP on a target.
+
+A controller that knows the machine's calibrated geometry commands, for a target TCP
+``p``, the actuator values ``rho`` with ``tcp(rho) = p``, where ``tcp`` is the direct
+kinematics of the *full* closed-chain model (the PSS model gives it in closed form only
+when the six parameters of the paper are the only errors). :func:`compensate` solves it
+by Newton's method on the three actuators:
+
+.. math:: \\rho_{k+1} = \\rho_k - \\Big(\\frac{\\partial\\,\\mathrm{tcp}}{\\partial \\rho}\\Big)^{-1} (\\mathrm{tcp}(\\rho_k) - p),
+
+warm-started by the PSS inverse kinematics of the same geometry (eq. 3, exact for a
+six-parameter machine), each ``tcp(rho_k)`` a loop closure of the full model, and the
+Jacobian by the implicit function theorem through the closures
+(:func:`~orthoglide_pin.closedchain.implicit.frame_sensitivity` along the motors).
+
+Beside them, the commands a *nominal* controller would send (the nominal geometry's
+eq. 3), which is what the machine receives before calibration.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from ..closedchain.implicit import frame_sensitivity, motor_directions
+from ..errors import ActuatorRangeError, OrthoglideError, UnreachableError
+from ..machine.machine import Machine
+from ..machine.postures import tcp_position
+
+#: Newton stops once the model's TCP is this close to the target [m].
+TCP_TOLERANCE = 1e-13
+#: Newton's iteration cap.
+MAX_ITERATIONS = 20
+
+
+class WorkspaceError(OrthoglideError, ValueError):
+    """A target TCP is outside the machine's workspace (no assembly, or beyond the actuator limits)."""
+
+
+class CompensationError(OrthoglideError, RuntimeError):
+    """Newton's method on the actuators did not reach the target."""
+
+
+class Compensation(NamedTuple):
+    """The commands for one target.
+
+    Attributes:
+        target: Target TCP position [m] (paper coordinates).
+        rho: Actuator commands that put the model's TCP on the target [m].
+        rho_nominal: Commands of a nominal controller (nominal eq. 3) [m].
+        tcp_error: ``|tcp(rho) - target|`` of the model (full closed-chain) [m].
+        nominal_tcp_error: ``|tcp(rho_nominal) - target|``: the model's TCP error under
+            nominal commands [m].
+        iterations: Newton iterations taken (0: the PSS warm start was already there).
+        exact_closure: Whether the model closed exactly at ``rho`` (False for an
+            over-constrained geometry that closes only in the least-squares sense).
+    """
+
+    target: np.ndarray
+    rho: np.ndarray
+    rho_nominal: np.ndarray
+    tcp_error: float
+    nominal_tcp_error: float
+    iterations: int
+    exact_closure: bool
+
+
+def check_reachable(machine: Machine, target: np.ndarray, label: str = "target") -> np.ndarray:
+    """The PSS inverse kinematics of ``target`` for this machine, or a :class:`WorkspaceError`
+    that names the target and the actuator limits it needs to leave."""
+    target = _point(target, label)
+    try:
+        return machine.pss.inverse_kinematics(target)
+    except UnreachableError:
+        raise WorkspaceError(f"{label} {_mm(target)} mm is outside the workspace: a leg cannot reach it") from None
+    except ActuatorRangeError as exc:
+        raise WorkspaceError(f"{label} {_mm(target)} mm is outside the workspace: {_limits_text(machine, exc.rho_m)}") from None
+
+
+def compensate(machine: Machine, target: np.ndarray, label: str = "target") -> Compensation:
+    """Commands that put ``machine``'s full-model TCP on ``target`` [m].
+
+    Raises:
+        WorkspaceError: the target is unreachable or needs commands beyond the limits.
+        CompensationError: Newton's method did not converge.
+    """
+    target = _point(target, label)
+    rho = check_reachable(machine, target, label)
+    solver, omodel = machine.solver, machine.omodel
+    data = solver.model.createData()
+    motors = motor_directions(solver)
+    for iteration in range(MAX_ITERATIONS + 1):
+        closure = solver.solve(rho, allow_out_of_range=True)
+        error = tcp_position(omodel, data, closure.q) - target
+        if math.sqrt(float(error @ error)) < TCP_TOLERANCE:
+            break
+        if iteration == MAX_ITERATIONS:
+            raise CompensationError(f"{label} {_mm(target)} mm: Newton on the actuators left {np.linalg.norm(error) * 1e3:.3g} mm")
+        J = frame_sensitivity(solver, closure.q, ["tcp"], motors)[0, :3]
+        rho = rho - np.linalg.solve(J, error)
+    try:
+        machine.pss.check_actuators(rho)
+    except ActuatorRangeError as exc:
+        raise WorkspaceError(f"{label} {_mm(target)} mm is outside the workspace: {_limits_text(machine, exc.rho_m)}") from None
+    rho_nominal = machine.nominal_pss.inverse_kinematics(target, check_limits=False)
+    nominal = solver.solve(rho_nominal, allow_out_of_range=True)
+    nominal_error = float(np.linalg.norm(tcp_position(omodel, data, nominal.q) - target))
+    return Compensation(target, rho, rho_nominal, float(np.linalg.norm(error)), nominal_error, iteration, closure.exact)
+
+
+def workspace_grid(machine: Machine, n: int) -> np.ndarray:
+    """``n^3`` TCP targets [m] on the cube ``[rho_min, rho_max]^3`` of the nominal workspace."""
+    if not isinstance(n, int) or isinstance(n, bool) or n < 2:
+        raise OrthoglideError(f"the grid needs at least 2 points per axis, got {n!r}")
+    g = machine.geometry
+    axis = np.linspace(g.rho_min, g.rho_max, n)
+    x, y, z = np.meshgrid(axis, axis, axis, indexing="ij")
+    return np.column_stack([x.ravel(), y.ravel(), z.ravel()])
+
+
+def reachable(machine: Machine, targets: np.ndarray) -> np.ndarray:
+    """Mask of the targets the machine's PSS inverse kinematics reaches within its limits."""
+    out = np.zeros(len(targets), dtype=bool)
+    for k, target in enumerate(targets):
+        try:
+            check_reachable(machine, target)
+            out[k] = True
+        except WorkspaceError:
+            pass
+    return out
+
+
+def _limits_text(machine: Machine, rho_m) -> str:
+    g = machine.geometry
+    lo, hi = (g.L + g.rho_min) * 1e3, (g.L + g.rho_max) * 1e3
+    needed = ", ".join(f"rho_{a} = {v * 1e3:.3f}" for a, v in zip("xyz", np.ravel(rho_m)[:3]) if not lo - 1e-9 <= v * 1e3 <= hi + 1e-9)
+    return f"it needs {needed} mm, beyond the actuator limits [{lo:.3f}, {hi:.3f}] mm"
+
+
+def _point(target, label: str) -> np.ndarray:
+    p = np.asarray(target, dtype=float)
+    if p.shape != (3,) or not np.all(np.isfinite(p)):
+        raise OrthoglideError(f"{label} must be three finite coordinates, got {np.asarray(target).tolist()}")
+    return p
+
+
+def _mm(p: np.ndarray) -> str:
+    return "(" + ", ".join(f"{v * 1e3:g}" for v in p) + ")"

@@ -1,0 +1,141 @@
+"""Compensation (full-model inverse kinematics) and the accuracy map."""
+
+import json
+
+import numpy as np
+import pytest
+
+from orthoglide_pin.cli import main
+from orthoglide_pin.machine.closure import ClosureSolver
+from orthoglide_pin.machine.geometry import PROTOTYPE, dump_geometry
+from orthoglide_pin.machine.machine import Machine
+from orthoglide_pin.machine.model import OrthoglideModel
+from orthoglide_pin.machine.postures import tcp_position
+from orthoglide_pin.machine.pss import PSSModel
+from orthoglide_pin.study.accuracy import accuracy_map
+from orthoglide_pin.study.compensation import WorkspaceError, compensate
+
+#: Errors beyond the paper's assumptions: the PSS model is no longer the machine.
+TILTED = PROTOTYPE.replace(
+    drho=(3e-4, -2e-4, 1e-4),
+    dL=(1e-4, 4e-4, -2e-4),
+    axis_tilt=((0.002, -0.001), (0.001, 0.0015), (-0.002, 0.001)),
+    axis_offset=((1e-4, 0.0), (0.0, -2e-4), (1e-4, 1e-4)),
+    bar_length_diff=(5e-5, 0.0, -5e-5),
+)
+TARGETS = np.array([[0.0, 0.0, 0.0], [0.02, -0.03, 0.05], [-0.08, 0.01, 0.0], [0.05, 0.05, -0.05]])
+
+
+def run(capsys, *argv):
+    code = main([str(a) for a in argv])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def true_tcp(geometry, rho) -> np.ndarray:
+    """The TCP of a freshly built model (not the Machine under test) at commands ``rho``."""
+    solver = ClosureSolver(OrthoglideModel.from_geometry(geometry))
+    return tcp_position(solver.omodel, solver.model.createData(), solver.solve(rho).q)
+
+
+def test_compensation_puts_the_true_tcp_on_the_target():
+    machine = Machine(TILTED)
+    for target in TARGETS:
+        result = compensate(machine, target)
+        assert np.linalg.norm(true_tcp(TILTED, result.rho) - target) < 1e-12  # 1e-9 mm
+        assert result.tcp_error < 1e-12 and result.iterations >= 1 and not result.exact_closure
+        # the PSS model of the same six parameters is off by the tilts: Newton was needed
+        assert np.linalg.norm(result.rho - PSSModel.from_geometry(TILTED).inverse_kinematics(target)) > 1e-5
+        # the nominal controller's commands are eq. (3) of the nominal geometry
+        np.testing.assert_allclose(result.rho_nominal, PSSModel.from_geometry(PROTOTYPE).inverse_kinematics(target), atol=1e-15)
+        assert result.nominal_tcp_error == pytest.approx(np.linalg.norm(true_tcp(TILTED, result.rho_nominal) - target), abs=1e-12)
+
+
+def test_six_parameter_compensation_is_the_closed_form_inverse_kinematics(rng):
+    geometry = PROTOTYPE.replace(drho=tuple(rng.uniform(-1e-3, 1e-3, 3)), dL=tuple(rng.uniform(-1e-3, 1e-3, 3)))
+    machine = Machine(geometry)
+    for target in TARGETS:
+        result = compensate(machine, target)
+        # eq. (3) by hand: rho_i = p_i + sqrt(L_i^2 - p_j^2 - p_k^2) - drho_i
+        lengths = [geometry.L + d for d in geometry.dL]
+        expected = [target[i] + np.sqrt(lengths[i] ** 2 - (target @ target - target[i] ** 2)) - geometry.drho[i] for i in range(3)]
+        np.testing.assert_allclose(result.rho, expected, atol=1e-12)
+
+
+def test_a_target_outside_the_workspace_is_named_with_the_limits(capsys, tmp_path):
+    machine = Machine(PROTOTYPE)
+    with pytest.raises(
+        WorkspaceError, match=r"\(-100, -100, -100\) mm is outside the workspace: it needs rho_x = 176\.\d+.*\[210\.250, 370\.250\] mm"
+    ):
+        compensate(machine, np.array([-0.1, -0.1, -0.1]))
+    with pytest.raises(WorkspaceError, match="a leg cannot reach it"):
+        compensate(machine, np.array([0.5, 0.0, 0.0]))
+    targets = tmp_path / "t.csv"
+    targets.write_text("x_mm,y_mm,z_mm\n0,0,0\n-100,-100,-100\n")
+    out_file = tmp_path / "commands.csv"
+    code, out, err = run(capsys, "compensate", "--targets", targets, "--out", out_file)
+    assert code == 2 and out == "" and "target 2 of" in err and "outside the workspace" in err and len(err.strip().splitlines()) == 1
+    assert not out_file.exists()
+
+
+def test_compensate_command_csv_and_json(capsys, tmp_path):
+    geometry = tmp_path / "tilted.yaml"
+    geometry.write_text(dump_geometry(TILTED))
+    targets = tmp_path / "t.csv"
+    targets.write_text("# two targets\nx_mm,y_mm,z_mm\n" + "\n".join(",".join(f"{v * 1e3:g}" for v in t) for t in TARGETS[:2]) + "\n")
+    out_file = tmp_path / "commands.csv"
+    code, out, err = run(capsys, "compensate", "--geometry", geometry, "--targets", targets, "--out", out_file, "--json")
+    assert code == 0, err
+    data = json.loads(out)
+    assert data["units"] == "mm" and len(data["targets"]) == 2
+    for row, target in zip(data["targets"], TARGETS):
+        assert set(row) >= {"target_mm", "rho_mm", "rho_nominal_mm", "tcp_error_mm"}
+        np.testing.assert_allclose(true_tcp(TILTED, np.array(row["rho_mm"]) * 1e-3), target, atol=1e-12)
+    lines = [line for line in out_file.read_text().splitlines() if not line.startswith("#")]
+    assert lines[0].split(",")[:7] == ["x_mm", "y_mm", "z_mm", "rho_x_mm", "rho_y_mm", "rho_z_mm", "rho_nominal_x_mm"]
+    np.testing.assert_allclose([float(v) for v in lines[2].split(",")[3:6]], data["targets"][1]["rho_mm"], rtol=0, atol=1e-12)
+    code, _, err = run(capsys, "compensate", "--geometry", geometry, "--grid", 2, "--out", out_file)
+    assert code == 2 and "refusing to overwrite" in err
+    code, out, err = run(capsys, "compensate", "--grid", 3, "--json")
+    assert code == 0, err
+    data = json.loads(out)
+    assert len(data["targets"]) + data["skipped_outside_workspace"] == 27 and data["skipped_outside_workspace"] > 0
+
+
+def test_accuracy_map_of_a_machine_against_itself_is_zero():
+    result = accuracy_map(Machine(TILTED), Machine(TILTED), 3)
+    assert len(result.targets) > 5 and result.max < 1e-12
+
+
+def test_accuracy_map_of_the_nominal_controller_is_the_closed_form_error(rng):
+    """Six-parameter machine, nominal controller: the error is eq. (4) of the machine at
+    eq. (3) of the nominal geometry, computed here in closed form."""
+    geometry = PROTOTYPE.replace(drho=tuple(rng.uniform(-1e-3, 1e-3, 3)), dL=tuple(rng.uniform(-1e-3, 1e-3, 3)))
+    result = accuracy_map(Machine(geometry), Machine(PROTOTYPE), 4)
+    commands = PSSModel.from_geometry(PROTOTYPE).inverse_kinematics(result.targets)
+    expected = PSSModel.from_geometry(geometry).direct_kinematics(commands, check_limits=False) - result.targets
+    np.testing.assert_allclose(result.errors, expected, atol=1e-12)
+    norms = np.linalg.norm(expected, axis=1)
+    assert result.max == pytest.approx(norms.max(), abs=1e-12)
+    assert result.rms == pytest.approx(np.sqrt(np.mean(norms**2)), abs=1e-12)
+    np.testing.assert_allclose(result.per_axis_max, np.abs(expected).max(axis=0), atol=1e-12)
+
+
+def test_accuracy_command(capsys, tmp_path):
+    actual = tmp_path / "actual.yaml"
+    actual.write_text(dump_geometry(TILTED))
+    six = tmp_path / "six.yaml"
+    six.write_text(dump_geometry(PROTOTYPE.replace(drho=TILTED.drho, dL=TILTED.dL)))
+    plot = tmp_path / "map.png"
+    code, out, err = run(capsys, "accuracy", "--actual", actual, "--model", six, "--grid", 3, "--json", "--plot", plot)
+    assert code == 0, err
+    data = json.loads(out)
+    assert data["units"] == "mm" and set(data) >= {"max_mm", "rms_mm", "per_axis_max_mm", "grid"}
+    assert 0.05 < data["max_mm"] and max(data["per_axis_max_mm"]) <= data["max_mm"] + 1e-12
+    assert plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    code, out, err = run(capsys, "accuracy", "--actual", actual, "--model", actual, "--grid", 3, "--json")
+    assert code == 0 and json.loads(out)["max_mm"] < 1e-9, err
+    code, out, err = run(capsys, "accuracy", "--actual", actual, "--model", six, "--grid", 3)
+    assert code == 0 and f"max {data['max_mm']:.4g} mm" in out, err
+    code, _, err = run(capsys, "accuracy", "--actual", actual, "--plot", plot)
+    assert code == 2 and "refusing to overwrite" in err
