@@ -74,7 +74,7 @@ def test_a_target_outside_the_workspace_is_named_with_the_limits(capsys, tmp_pat
     targets.write_text("x_mm,y_mm,z_mm\n0,0,0\n-100,-100,-100\n")
     out_file = tmp_path / "commands.csv"
     code, out, err = run(capsys, "compensate", "--targets", targets, "--out", out_file)
-    assert code == 2 and out == "" and "target 2 of" in err and "outside the workspace" in err and len(err.strip().splitlines()) == 1
+    assert code == 1 and out == "" and "target 2 of" in err and "outside the workspace" in err and len(err.strip().splitlines()) == 1
     assert not out_file.exists()
 
 
@@ -95,7 +95,7 @@ def test_compensate_command_csv_and_json(capsys, tmp_path):
     assert lines[0].split(",")[:7] == ["x_mm", "y_mm", "z_mm", "rho_x_mm", "rho_y_mm", "rho_z_mm", "rho_nominal_x_mm"]
     np.testing.assert_allclose([float(v) for v in lines[2].split(",")[3:6]], data["targets"][1]["rho_mm"], rtol=0, atol=1e-12)
     code, _, err = run(capsys, "compensate", "--geometry", geometry, "--grid", 2, "--out", out_file)
-    assert code == 2 and "refusing to overwrite" in err
+    assert code == 1 and "refusing to overwrite" in err
     code, out, err = run(capsys, "compensate", "--grid", 3, "--json")
     assert code == 0, err
     data = json.loads(out)
@@ -138,4 +138,4 @@ def test_accuracy_command(capsys, tmp_path):
     code, out, err = run(capsys, "accuracy", "--actual", actual, "--model", six, "--grid", 3)
     assert code == 0 and f"max {data['max_mm']:.4g} mm" in out, err
     code, _, err = run(capsys, "accuracy", "--actual", actual, "--plot", plot)
-    assert code == 2 and "refusing to overwrite" in err
+    assert code == 1 and "refusing to overwrite" in err
