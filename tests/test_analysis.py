@@ -38,7 +38,10 @@ def test_monte_carlo_run_is_reproducible_whatever_the_jobs():
     one = monte_carlo.run(trials=4, jobs=1, seed=5, method="linear")
     two = monte_carlo.run(trials=4, jobs=2, seed=5, method="linear")
     np.testing.assert_array_equal(one["errors_mm"], two["errors_mm"])
-    assert len(one["std_mm"]) == 6
+    errors = np.array(one["errors_mm"])
+    assert errors.shape == (4, 6)
+    np.testing.assert_allclose(one["std_mm"], errors.std(axis=0, ddof=1), rtol=1e-12)
+    np.testing.assert_allclose(one["bias_mm"], errors.mean(axis=0), rtol=1e-12)
 
 
 def test_monte_carlo_batched_fit_is_reproducible_whatever_the_jobs_and_chunks():

@@ -33,6 +33,9 @@ def test_compare_json(capsys):
     for r in rows:
         assert set(r) >= {"max_tcp_difference_mm", "max_orientation_error_mrad", "closure_residual_mm", "max_reading_change_mm"}
         assert r["max_tcp_difference_mm"] > 0
+    # first order in the error: doubling 0.05 -> 0.1 (mm or deg) doubles the discrepancy
+    for small, double in ((rows[0], rows[1]), (rows[3], rows[4])):
+        assert double["max_tcp_difference_mm"] / small["max_tcp_difference_mm"] == pytest.approx(2.0, rel=0.02)
 
 
 def test_compare_table_and_bad_parameter(capsys):
@@ -82,6 +85,8 @@ def test_sensitivity_json(capsys):
     assert data["parameters"] == ["drho_x", "drho_y", "drho_z", "dL_x", "dL_y", "dL_z"]
     assert np.allclose(data["jacobian_full"], data["jacobian_analytic"], atol=1e-12)
     assert data["rank"] == 6 and data["condition_number"] > 1
+    # the six are all lengths: the printed Jacobian is mm/mm and its condition number numpy's
+    assert data["condition_number"] == pytest.approx(np.linalg.cond(np.array(data["jacobian_full"])), rel=1e-9)
     assert data["std_mm"]["drho_x"] == pytest.approx(0.727, abs=0.001)
     assert data["sigma_mm"] == 0.01
 

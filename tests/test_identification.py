@@ -67,11 +67,17 @@ def test_linear_identification_is_within_its_linearisation_error(rng):
     result = identify_linear(readings, analytic_jacobian(PROTOTYPE), "all")
     estimated = np.array(list(result.parameters.values()))
     expected = np.array([*truth.drho, *truth.dL])
-    # Second-order terms ~ |theta|^2 / L per reading, amplified by 1 / s_min(J) = 61
-    bound = 61 * 3 * (1.7e-3) ** 2 / PROTOTYPE.L
-    error = np.max(np.abs(estimated - expected))
-    assert error < bound
-    assert error > 1e-9  # it is a linearisation: not exact
+    # The error predicted from the readings' own second-order part: the fit returns
+    # J^+ f(1) = theta + J^+ (f(1) - J theta), with f(t) the readings at t * theta. With
+    # f(t) = t J theta + t^2 f''/2 + O(t^3), f(1) - J theta = 2 (f(1) - 2 f(1/2)) + O(t^3).
+    J = analytic_jacobian(PROTOTYPE)
+    half = full_model_readings(PROTOTYPE.replace(drho=tuple(0.5 * expected[:3]), dL=tuple(0.5 * expected[3:]))).readings
+    predicted_error = np.linalg.pinv(J) @ (2.0 * (readings - 2.0 * half))
+    error = estimated - expected
+    assert np.max(np.abs(error)) > 1e-7  # it is a linearisation: not exact
+    # the error is the predicted second-order one, to third-order terms (relative size
+    # ~|theta| / L; 0.1-0.6 % of the error for draws of 1 mm)
+    np.testing.assert_allclose(error, predicted_error, rtol=0, atol=0.02 * np.max(np.abs(error)))
 
 
 def test_unidentifiable_sets_say_which_combination():
@@ -124,4 +130,11 @@ def test_identifiability_of_the_paper_sets():
 
 
 def test_readings_are_in_eq11_order_for_the_covariance():
-    assert len(READINGS) == reading_noise_covariance().shape[0]
+    # by hand from the names: two readings share a raw reading (the Zero reading of one
+    # gauge) exactly when they name the same gauge, direction and leg: covariance sigma^2;
+    # each reading is a difference of two raw readings: variance 2 sigma^2
+    E = reading_noise_covariance(1.0)
+    assert E.shape == (len(READINGS), len(READINGS))
+    for i, a in enumerate(READINGS):
+        for j, b in enumerate(READINGS):
+            assert E[i, j] == (2.0 if i == j else 1.0 if a[:2] == b[:2] else 0.0), (a, b)

@@ -49,6 +49,11 @@ def test_vectorised_calls_match_single_calls(rng):
         np.testing.assert_allclose(p[k], pss.direct_kinematics(rho[k]), rtol=0, atol=1e-16)
     J_rho, J_L = pss.jacobians(p, rho)
     assert J_rho.shape == J_L.shape == (50, 3, 3)
+    for k in (0, 17, 49):
+        single_rho, single_L = pss.jacobians(p[k], rho[k])
+        np.testing.assert_allclose(J_rho[k], single_rho, rtol=0, atol=1e-15)
+        np.testing.assert_allclose(J_L[k], single_L, rtol=0, atol=1e-15)
+    assert np.max(np.abs(J_rho[:, 0, 1:])) > 0.01  # off-diagonal terms away from Zero
 
 
 def test_the_printed_root_of_eq4_is_the_other_assembly_mode():
