@@ -36,7 +36,7 @@ from .model import OrthoglideModel
 from .placements import tree_placements
 from .postures import POSTURES, PostureSolution, solve_postures
 from .pss import PSSModel
-from .urdf import actuated_joints, generate_sidecar, generate_urdf
+from .urdf import actuated_joints, generate_sidecar, generate_urdf, physical_links
 
 
 class Machine:
@@ -81,6 +81,9 @@ class Machine:
             raise GeometryError(f"expected a Geometry, got {type(geometry).__name__}")
         if geometry == self._geometry:
             return
+        self._link_inertias = {
+            name: link.pinocchio_inertia() for name, link in physical_links(geometry).items() if link.inertia is not None
+        }
         self._write_placements(geometry)
         self._geometry = geometry
         self.omodel.geometry = geometry

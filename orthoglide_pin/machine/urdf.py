@@ -14,6 +14,12 @@ Z legs end at a mount frame that is welded to the platform. So the loops are cut
 fourth joint of each parallelogram (``3d`` point constraints: the revolute cut leaves
 one redundant row each) and inside the platform for the Y and Z legs (``6d`` welds).
 
+Every moving link is one primitive (box or cylinder) with the same ``<visual>`` and
+``<collision>``, and the mass and inertia tensor of that primitive for the stiffness
+model's material, the bars with its cross-section (:mod:`orthoglide_pin.machine.links`).
+Effort and velocity limits are assumptions (:data:`ACTUATOR_EFFORT_N`,
+:data:`ACTUATOR_VELOCITY_M_PER_S`; passive joints: effort 0).
+
 At the all-zero configuration the nominal mechanism is assembled in the Zero posture.
 The actuator joint value is the encoder reading relative to Zero, ``q_i = rho_i - L``.
 """
@@ -30,6 +36,7 @@ import yaml
 
 from ..files import OutputError, check_file_target, write_text_atomically
 from .geometry import LEGS, PARAMETERS, PROTOTYPE, Geometry
+from .links import PhysicalLink, Shape, bar_inertia, link_xml, solid_inertia
 
 #: Committed files for the prototype geometry.
 URDF_DIR = Path(__file__).resolve().parents[2] / "urdf"
@@ -49,6 +56,18 @@ SHORT_SIDE_THICKNESS = 0.012
 CARRIAGE_SIZE = (0.05, 0.05, 0.05)
 RAIL_LENGTH = 0.30
 PLATFORM_SIZE = 0.045
+HUB_RADIUS = 0.01  # the platform-side revolute's hub: a short cylinder on its axis
+HUB_LENGTH = 0.012
+
+# Joint limits that the reference does not give: assumptions, documented as such.
+#: Actuator force limit [N] (assumed: a ball-screw drive of a small machine tool).
+ACTUATOR_EFFORT_N = 200.0
+#: Actuator speed limit [m/s] (assumed, of the order of the Orthoglide's published 1.2 m/s).
+ACTUATOR_VELOCITY_M_PER_S = 1.2
+#: Passive joints carry no actuator: effort limit 0 [N m].
+PASSIVE_EFFORT = 0.0
+#: Passive joint speed limit [rad/s] (assumed; only tools that read URDF limits use it).
+PASSIVE_VELOCITY_RAD_PER_S = 10.0
 
 
 def rot_x(a: float) -> np.ndarray:
@@ -118,36 +137,47 @@ def _origin(xyz=(0.0, 0.0, 0.0), R: np.ndarray | None = None) -> str:
     return f'<origin xyz="{_vec(xyz)}" rpy="{_vec(rpy)}"/>'
 
 
-def _link(name: str, visuals: str = "", mass: float = 0.0) -> str:
-    inertial = ""
-    if mass > 0.0:
-        i = 1e-4 * mass
-        inertial = (
-            f'<inertial><mass value="{_num(mass)}"/><origin xyz="0 0 0"/>'
-            f'<inertia ixx="{_num(i)}" iyy="{_num(i)}" izz="{_num(i)}" ixy="0" ixz="0" iyz="0"/></inertial>'
-        )
-    return f'  <link name="{name}">{inertial}{visuals}</link>\n'
+def _link(name: str) -> str:
+    # A massless frame link (cut frames, named points, virtual-joint links).
+    return link_xml(name)
 
 
-def _box(size, xyz=(0.0, 0.0, 0.0), R=None, material="grey") -> str:
-    return f'<visual>{_origin(xyz, R)}<geometry><box size="{_vec(size)}"/></geometry><material name="{material}"/></visual>'
+def physical_links(geometry: Geometry = PROTOTYPE) -> dict[str, PhysicalLink]:
+    """Every drawn link of the URDF: its primitive and mass properties (see :mod:`.links`).
+
+    Solids are of the stiffness model's material; the bars have its cross-section.
+    """
+    density = geometry.stiffness.material.density_kg_per_m3
+
+    def solid(shape: Shape) -> PhysicalLink:
+        return PhysicalLink(shape, solid_inertia(shape, density))
+
+    out: dict[str, PhysicalLink] = {}
+    colors = dict(zip(LEGS, ("red", "green", "blue")))
+    for i, leg in enumerate(LEGS):
+        d1, d2 = geometry.short_sides(i)
+        # The rail is fixed to the ground: drawn and collidable, no inertia (it never moves).
+        out[f"{leg}_rail"] = PhysicalLink(Shape("cylinder", (0.004, RAIL_LENGTH), (0, 0, 0), _ALONG_X, "steel"), None)
+        out[f"{leg}_carriage"] = solid(Shape("box", CARRIAGE_SIZE, (0.5 * CARRIAGE_SIZE[0] + 0.01, 0, 0), material=colors[leg]))
+        out[f"{leg}_proximal"] = solid(Shape("box", (SHORT_SIDE_THICKNESS, SHORT_SIDE_THICKNESS, d1)))
+        for bar, length in zip(("bar1", "bar2"), geometry.bar_lengths(i)):
+            # Along -x of its link: drawn at the visual radius, massed with the stiffness section.
+            shape = Shape("cylinder", (BAR_RADIUS, length), (-0.5 * length, 0.0, 0.0), _ALONG_X, "steel")
+            out[f"{leg}_{bar}"] = PhysicalLink(shape, bar_inertia(geometry.stiffness.bar_section, length, density))
+        out[f"{leg}_distal"] = solid(Shape("box", (SHORT_SIDE_THICKNESS, SHORT_SIDE_THICKNESS, d2), (0, 0, -0.5 * d2)))
+        out[f"{leg}_platform_side"] = solid(Shape("cylinder", (HUB_RADIUS, HUB_LENGTH)))
+    out["platform"] = solid(Shape("box", (PLATFORM_SIZE,) * 3, material="gold"))
+    return out
 
 
-def _cylinder(radius: float, length: float, xyz, R, material: str) -> str:
-    return (
-        f"<visual>{_origin(xyz, R)}<geometry>"
-        f'<cylinder radius="{_num(radius)}" length="{_num(length)}"/></geometry>'
-        f'<material name="{material}"/></visual>'
-    )
-
-
-def _joint(name: str, kind: str, parent: str, child: str, xyz=(0.0, 0.0, 0.0), R=None, axis=None, limits=None) -> str:
+def _joint(name: str, kind: str, parent: str, child: str, xyz=(0.0, 0.0, 0.0), R=None, axis=None, limits=None, rates=None) -> str:
     body = f'{_origin(xyz, R)}<parent link="{parent}"/><child link="{child}"/>'
     if axis is not None:
         body += f'<axis xyz="{_vec(axis)}"/>'
     if limits is not None:
         lo, hi = limits
-        body += f'<limit lower="{_num(lo)}" upper="{_num(hi)}" effort="100" velocity="1"/>'
+        effort, velocity = rates or (PASSIVE_EFFORT, PASSIVE_VELOCITY_RAD_PER_S)
+        body += f'<limit lower="{_num(lo)}" upper="{_num(hi)}" effort="{_num(effort)}" velocity="{_num(velocity)}"/>'
     return f'  <joint name="{name}" type="{kind}">{body}</joint>\n'
 
 
@@ -176,10 +206,10 @@ class _Writer:
     def add(self, text: str) -> None:
         self.parts.append(text)
 
-    def joint(self, name, kind, parent, child, xyz=(0.0, 0.0, 0.0), R=None, axis=None, limits=None, virtuals=()) -> str:
+    def joint(self, name, kind, parent, child, xyz=(0.0, 0.0, 0.0), R=None, axis=None, limits=None, virtuals=(), rates=None) -> str:
         """A joint, preceded by its virtual joints; returns the first virtual link (or parent)."""
         if not (self.sensitivity and virtuals):
-            self.add(_joint(name, kind, parent, child, xyz, R, axis, limits))
+            self.add(_joint(name, kind, parent, child, xyz, R, axis, limits, rates))
             return parent
         link = parent
         first_link = None
@@ -190,7 +220,7 @@ class _Writer:
             self.add(_joint(vname, vkind, link, vlink, origin[0], origin[1], vaxis, (-1.0, 1.0)))
             link = vlink
             first_link = first_link or vlink
-        self.add(_joint(name, kind, link, child, axis=axis, limits=limits))
+        self.add(_joint(name, kind, link, child, axis=axis, limits=limits, rates=rates))
         return first_link
 
     def frame(self, name, parent, xyz=(0.0, 0.0, 0.0), R=None, virtual=None) -> None:
@@ -224,7 +254,7 @@ def generate_urdf(geometry: Geometry = PROTOTYPE, sensitivity: bool = False) -> 
     ):
         w.add(f'  <material name="{name}"><color rgba="{rgba}"/></material>\n')
     w.add(_link("world"))
-    colors = dict(zip(LEGS, ("red", "green", "blue")))
+    links = physical_links(g)
     x_hat, y_hat, z_hat = np.eye(3)
     for i, leg in enumerate(LEGS):
         F = LEG_FRAMES[i]
@@ -236,14 +266,13 @@ def generate_urdf(geometry: Geometry = PROTOTYPE, sensitivity: bool = False) -> 
         d1, d2 = g.short_sides(i)
         l1, l2 = g.bar_lengths(i)
         T = revolute_tilt(g, i)
-        color = colors[leg]
         v = f"{leg}_v_"
         # Rail: a fixed visual along the actuator axis, centred on the stroke.
         rail_centre = axis_point + R_axis[:, 0] * (g.L + g.r + 0.5 * (g.rho_min + g.rho_max))
-        w.add(_link(f"{leg}_rail", _cylinder(0.004, RAIL_LENGTH, (0, 0, 0), _ALONG_X, "steel")))
+        w.add(link_xml(f"{leg}_rail", links[f"{leg}_rail"]))
         w.add(_joint(f"{leg}_rail_fixed", "fixed", "world", f"{leg}_rail", rail_centre, R_axis))
-        w.add(_link(f"{leg}_carriage", _box(CARRIAGE_SIZE, (0.5 * CARRIAGE_SIZE[0] + 0.01, 0, 0), material=color), 1.0))
-        actuator = dict(axis=(1, 0, 0), limits=(g.rho_min, g.rho_max))
+        w.add(link_xml(f"{leg}_carriage", links[f"{leg}_carriage"]))
+        actuator = dict(axis=(1, 0, 0), limits=(g.rho_min, g.rho_max), rates=(ACTUATOR_EFFORT_N, ACTUATOR_VELOCITY_M_PER_S))
         if sensitivity:
             # Axis line through axis_point: offsets along the leg's a, b; tilts about a, b
             # (d tilt / d t_a = tilt [y]x, d tilt / d t_b = [z]x tilt); drho along the axis.
@@ -270,10 +299,9 @@ def generate_urdf(geometry: Geometry = PROTOTYPE, sensitivity: bool = False) -> 
             )
         else:
             w.joint(f"{leg}_actuator", "prismatic", "world", f"{leg}_carriage", axis_point + R_axis[:, 0] * stroke_zero, R_axis, **actuator)
-        w.add(_link(f"{leg}_proximal", _box((SHORT_SIDE_THICKNESS, SHORT_SIDE_THICKNESS, d1), material="grey"), 0.2))
+        w.add(link_xml(f"{leg}_proximal", links[f"{leg}_proximal"]))
         w.joint(f"{leg}_carriage_revolute", "revolute", f"{leg}_carriage", f"{leg}_proximal", axis=(0, 0, 1), limits=(-1.5, 1.5))
-        bar_visual = lambda length: _cylinder(BAR_RADIUS, length, (-0.5 * length, 0, 0), _ALONG_X, "steel")  # noqa: E731
-        w.add(_link(f"{leg}_bar1", bar_visual(l1), 0.1))
+        w.add(link_xml(f"{leg}_bar1", links[f"{leg}_bar1"]))
         w.joint(
             f"{leg}_pa1",
             "revolute",
@@ -284,7 +312,7 @@ def generate_urdf(geometry: Geometry = PROTOTYPE, sensitivity: bool = False) -> 
             limits=(-1.5, 1.5),
             virtuals=((f"{v}pa1_z", "prismatic", z_hat),),
         )
-        w.add(_link(f"{leg}_distal", _box((SHORT_SIDE_THICKNESS, SHORT_SIDE_THICKNESS, d2), (0, 0, -0.5 * d2), material="grey"), 0.2))
+        w.add(link_xml(f"{leg}_distal", links[f"{leg}_distal"]))
         w.joint(
             f"{leg}_pa2",
             "revolute",
@@ -295,7 +323,7 @@ def generate_urdf(geometry: Geometry = PROTOTYPE, sensitivity: bool = False) -> 
             limits=(-1.5, 1.5),
             virtuals=((f"{v}bar1", "prismatic", -x_hat),),
         )
-        w.add(_link(f"{leg}_bar2", bar_visual(l2), 0.1))
+        w.add(link_xml(f"{leg}_bar2", links[f"{leg}_bar2"]))
         w.joint(
             f"{leg}_pa3",
             "revolute",
@@ -306,7 +334,7 @@ def generate_urdf(geometry: Geometry = PROTOTYPE, sensitivity: bool = False) -> 
             limits=(-1.5, 1.5),
             virtuals=((f"{v}pa3_z", "prismatic", z_hat),),
         )
-        w.add(_link(f"{leg}_platform_side", mass=0.05))
+        w.add(link_xml(f"{leg}_platform_side", links[f"{leg}_platform_side"]))
         # Revolute tilt T = Ry(t_a) Rx(t_x): d T / d t_x = T [x]x, d T / d t_a = [y]x T.
         c_link = w.joint(
             f"{leg}_platform_revolute",
@@ -337,8 +365,7 @@ def generate_urdf(geometry: Geometry = PROTOTYPE, sensitivity: bool = False) -> 
         compensation = ((f"{v}rcomp_x", "revolute", -T @ x_hat), (f"{v}rcomp_a", "revolute", -y_hat))
         if leg == "x":
             # The platform hangs on the X leg; its frame is the TCP, world-aligned at Zero.
-            platform_visual = _box((PLATFORM_SIZE,) * 3, material="gold")
-            w.add(_link("platform", platform_visual, 0.5))
+            w.add(link_xml("platform", links["platform"]))
             if sensitivity:
                 w.add(_link(f"{v}platform_link"))
                 w.joint(f"{v}platform", "fixed", "x_platform_side", f"{v}platform_link", R=T.T, virtuals=compensation)
