@@ -10,6 +10,11 @@ The main objects:
 * :func:`~orthoglide_pin.machine.postures.solve_postures`: the seven calibration postures.
 """
 
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING
+
 from .errors import (
     ActuatorRangeError,
     ClosureError,
@@ -17,12 +22,44 @@ from .errors import (
     OrthoglideError,
     UnreachableError,
 )
-from .machine.closure import ClosureResult, ClosureSolver
-from .machine.geometry import PROTOTYPE, Geometry, dump_geometry, load_geometry
-from .machine.machine import Machine
-from .machine.model import OrthoglideModel
-from .machine.postures import POSTURES, commanded_actuators, solve_postures
-from .machine.pss import PSSModel
+
+if TYPE_CHECKING:
+    from .machine.closure import ClosureResult, ClosureSolver
+    from .machine.geometry import PROTOTYPE, Geometry, dump_geometry, load_geometry
+    from .machine.machine import Machine
+    from .machine.model import OrthoglideModel
+    from .machine.postures import POSTURES, commanded_actuators, solve_postures
+    from .machine.pss import PSSModel
+
+#: Public names imported on first use (``import orthoglide_pin.cli`` stays light: no
+#: Pinocchio, numpy or scipy until a command needs them): name -> module.
+_LAZY = {
+    "ClosureResult": "machine.closure",
+    "ClosureSolver": "machine.closure",
+    "PROTOTYPE": "machine.geometry",
+    "Geometry": "machine.geometry",
+    "dump_geometry": "machine.geometry",
+    "load_geometry": "machine.geometry",
+    "Machine": "machine.machine",
+    "OrthoglideModel": "machine.model",
+    "POSTURES": "machine.postures",
+    "commanded_actuators": "machine.postures",
+    "solve_postures": "machine.postures",
+    "PSSModel": "machine.pss",
+}
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        value = getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))
+
 
 __version__ = "0.1.0"
 

@@ -12,11 +12,13 @@ from __future__ import annotations
 
 import argparse
 import json
-
-import numpy as np
+from typing import TYPE_CHECKING
 
 from ..errors import OrthoglideError
 from .common import add_geometry, geometry_from_args, mm
+
+if TYPE_CHECKING:
+    import numpy as np
 
 #: Default gauge noise [mm] when neither ``--sigma`` nor the readings file gives one.
 DEFAULT_SIGMA_MM = 0.01
@@ -60,6 +62,8 @@ def add_parser(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    import numpy as np
+
     from ..machine.gauges import READINGS
     from ..machine.geometry import parameter_unit, to_boundary
     from ..study.calibration_file import calibrated_geometry_text, check_writable, write_calibrated_geometry

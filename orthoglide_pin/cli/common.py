@@ -1,12 +1,16 @@
-"""What the subcommands share: the ``--geometry`` option and number formatting."""
+"""What the subcommands share: the ``--geometry`` option and number formatting.
+
+Nothing heavy at import: ``orthoglide --help`` imports every command module, so numpy,
+Pinocchio and the rest load inside the functions that use them.
+"""
 
 from __future__ import annotations
 
 import argparse
+from typing import TYPE_CHECKING
 
-import numpy as np
-
-from ..machine.geometry import PROTOTYPE, Geometry, load_geometry
+if TYPE_CHECKING:
+    from ..machine.geometry import Geometry
 
 
 def add_geometry(parser: argparse.ArgumentParser) -> None:
@@ -16,6 +20,8 @@ def add_geometry(parser: argparse.ArgumentParser) -> None:
 
 def geometry_from_args(args: argparse.Namespace) -> Geometry:
     """The geometry named by ``--geometry``, or the built-in prototype."""
+    from ..machine.geometry import PROTOTYPE, load_geometry
+
     return load_geometry(args.geometry) if args.geometry else PROTOTYPE
 
 
@@ -26,4 +32,6 @@ def fixed(v: float, width: int = 9, digits: int = 4) -> str:
 
 def mm(x) -> list[float]:
     """Metres (scalar or array) as a list of millimetres."""
+    import numpy as np
+
     return [float(v) * 1e3 for v in np.atleast_1d(x)]

@@ -5,8 +5,6 @@ from __future__ import annotations
 import argparse
 import json
 
-import numpy as np
-
 from .common import add_geometry, fixed, geometry_from_args
 
 
@@ -21,6 +19,8 @@ def add_parser(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    import numpy as np
+
     from ..machine.gauges import READINGS
     from ..machine.geometry import SIX_PARAMETERS, parameter_unit
     from ..study.covariance import check_sigma, gls_covariance, least_squares_covariance

@@ -5,8 +5,6 @@ from __future__ import annotations
 import argparse
 import json
 
-import numpy as np
-
 from ..errors import OrthoglideError
 from .common import add_geometry, geometry_from_args, mm
 
@@ -38,6 +36,8 @@ def add_parser(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    import numpy as np
+
     from ..machine.gauges import READINGS, full_model_readings
     from ..study.covariance import check_sigma, sample_reading_noise
     from ..study.measurement_model import MeasurementModel

@@ -25,10 +25,17 @@ from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
-from scipy.linalg.lapack import dposv as _dposv
 
 from ..errors import ClosureError
 from .loader import ClosedChain
+
+
+def _dposv(H: np.ndarray, b: np.ndarray):
+    """LAPACK's Cholesky solve of ``H x = b``; scipy is imported by the first closure that iterates."""
+    from scipy.linalg.lapack import dposv
+
+    return dposv(H, b)
+
 
 #: Residual norm below which a closure counts as exact [m].
 EXACT_TOLERANCE = 1e-12

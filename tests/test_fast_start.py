@@ -1,0 +1,64 @@
+"""Fast start: a command imports only what it uses (issue 10 item 4).
+
+Each case runs the CLI in a fresh interpreter and lists the heavy packages it imported;
+the import *times* are measured by ``python -X importtime`` (reported, never asserted).
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+HEAVY = ("numpy", "pinocchio", "scipy", "matplotlib", "meshcat", "markdown_it", "joblib", "tqdm")
+
+_PROBE = """
+import contextlib, io, json, sys
+from orthoglide_pin.cli import main
+with contextlib.redirect_stdout(io.StringIO()):
+    try:
+        code = main(sys.argv[1:])
+    except SystemExit as exc:  # --help
+        code = exc.code
+heavy = sorted({m.split(".")[0] for m in sys.modules} & set(json.loads(%r)))
+ours = sorted(m for m in sys.modules if m.startswith(("orthoglide_pin.report", "orthoglide_pin.viewer")))
+print(json.dumps({"code": code, "heavy": heavy, "ours": ours}))
+"""
+
+
+def _imports(*argv: str) -> dict:
+    done = subprocess.run(
+        [sys.executable, "-c", _PROBE % json.dumps(HEAVY), *argv],
+        cwd=ROOT,
+        env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"},
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert done.returncode == 0, done.stderr
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+def test_help_imports_nothing_heavy():
+    seen = _imports("--help")
+    assert seen["code"] == 0
+    assert seen["heavy"] == [] and seen["ours"] == []
+
+
+@pytest.mark.parametrize(
+    ("argv", "allowed"),
+    [
+        (("postures",), {"numpy", "pinocchio"}),
+        (("sensitivity", "--params", "rho"), {"numpy", "pinocchio", "scipy"}),
+        (("simulate", "--out", "{tmp}/readings.csv"), {"numpy", "pinocchio"}),
+    ],
+)
+def test_a_command_that_draws_nothing_imports_no_plotting_viewer_or_report(argv, allowed, tmp_path):
+    seen = _imports(*(a.replace("{tmp}", str(tmp_path)) for a in argv))
+    assert seen["code"] == 0
+    assert set(seen["heavy"]) <= allowed, seen["heavy"]
+    assert seen["ours"] == []
