@@ -28,6 +28,7 @@ from ..errors import OrthoglideError
 COMMANDS = (
     "postures",
     "urdf",
+    "export",
     "compare",
     "simulate",
     "sensitivity",
