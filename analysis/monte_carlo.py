@@ -34,7 +34,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from orthoglide_pin import PROTOTYPE, Machine
+from orthoglide_pin import PROTOTYPE, Machine, OrthoglideError
 from orthoglide_pin.machine.geometry import SIX_PARAMETERS, Geometry
 from orthoglide_pin.study.batch_identification import identify_pss_batch
 from orthoglide_pin.study.covariance import least_squares_covariance, sample_reading_noise
@@ -194,20 +194,24 @@ def main(argv=None) -> int:
     for name, value, least in (("--trials", args.trials, 2), ("--jobs", args.jobs, 1), ("--chunk", args.chunk, 1)):
         if value < least:
             parser.error(f"{name} must be at least {least}, got {value}")
-    result = run(
-        args.trials,
-        args.sigma,
-        args.seed,
-        args.jobs,
-        1.0,
-        args.tilt_deg,
-        args.offset_mm,
-        args.method,
-        args.fixed_tilt_deg,
-        quiet=args.json,
-        chunk=args.chunk,
-        progress=not args.no_progress,
-    )
+    try:
+        result = run(
+            args.trials,
+            args.sigma,
+            args.seed,
+            args.jobs,
+            1.0,
+            args.tilt_deg,
+            args.offset_mm,
+            args.method,
+            args.fixed_tilt_deg,
+            quiet=args.json,
+            chunk=args.chunk,
+            progress=not args.no_progress,
+        )
+    except OrthoglideError as exc:
+        print(f"monte_carlo: error: {exc}", file=sys.stderr)
+        return 2
     if args.json:
         print(json.dumps(result))
     return 0

@@ -6,10 +6,12 @@ See :mod:`orthoglide_pin.report.sections` for how to write one.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 from typing import Any, NamedTuple
 
 from ..machine.geometry import Geometry
+from ..machine.machine import Machine
 
 
 class Section(NamedTuple):
@@ -52,3 +54,14 @@ class ReportContext:
     sigma_mm: float
     folder: Path
     geometry_source: str = "built-in prototype"
+
+    @cached_property
+    def machine(self) -> Machine:
+        """The machine of :attr:`geometry`, built on first use; sections must not move it."""
+        return Machine(self.geometry)
+
+    @cached_property
+    def scratch_machine(self) -> Machine:
+        """A second machine, built on first use, that sections move to the other geometries
+        they study (``set_geometry``, in place): one Pinocchio model for all of them."""
+        return Machine(self.geometry)

@@ -9,9 +9,14 @@ from a batched QR factorisation. It solves the same problem as ``N`` calls of
 Python object per trial.
 
 Each trial stops on its own, when its step is below ``tolerance * (tolerance +
-|theta|)`` (scipy's ``xtol`` test): its iterates do not depend on the other trials of
-the batch, so chunking the trials (or running them on several processes) gives the
-same numbers.
+|theta|)`` (scipy's ``xtol`` test) or below :data:`STEP_FLOOR`: its iterates do not
+depend on the other trials of the batch, so chunking the trials (or running them on
+several processes) gives the same numbers. The floor is needed because rounding leaves
+steps of about 1e-15 m at the optimum (the residual of a noisy fit, 1e-5 m, through a
+Jacobian whose smallest singular value is 0.016): a relative test alone can sit below
+it for parameters of a millimetre. Gauss-Newton converges linearly here (the same
+small singular value), several times faster than the rate 1/2, so a trial stopped at
+the floor is within about 1e-13 m (1e-10 mm) of its optimum.
 
 For a start geometry that satisfies the paper's assumptions, the full model restricted
 to the six parameters *is* the PSS model (to closure precision: the model validation of
@@ -31,6 +36,9 @@ from ..machine.geometry import PROTOTYPE, SIX_PARAMETERS, Geometry
 from ..machine.pss_batch import pss_readings_batch
 from .identification import require_identifiable
 from .sensitivity import resolve_parameters
+
+#: Steps below this length [m] end a trial: the rounding floor (see the module docstring).
+STEP_FLOOR = 1e-13
 
 
 class BatchIdentification(NamedTuple):
@@ -67,7 +75,8 @@ def identify_pss_batch(
             ``L`` and limits matter.
         design: The gauge design (default: the paper's twelve readings).
         combine: Optional (m x design size) matrix of observed combinations.
-        tolerance: Step test, relative to the parameters' norm (scipy's ``xtol``).
+        tolerance: Step test, relative to the parameters' norm (scipy's ``xtol``); steps
+            below :data:`STEP_FLOOR` also end a trial.
         max_iterations: Iteration cap.
 
     Raises:
@@ -108,7 +117,7 @@ def identify_pss_batch(
         step = -np.linalg.solve(R, np.einsum("nok,no->nk", Q, r)[..., None])[..., 0]
         theta[active] += step
         iterations[active] += 1
-        done = np.linalg.norm(step, axis=1) <= tolerance * (tolerance + np.linalg.norm(theta[active], axis=1))
+        done = np.linalg.norm(step, axis=1) <= np.maximum(tolerance * (tolerance + np.linalg.norm(theta[active], axis=1)), STEP_FLOOR)
         active = active[~done]
     if active.size:
         raise OrthoglideError(f"batched identification did not converge in {max_iterations} iterations for {active.size} trial(s)")

@@ -20,10 +20,9 @@ from typing import NamedTuple
 import numpy as np
 import pinocchio as pin
 
-from ..machine.closure import ClosureSolver
-from ..machine.gauges import full_model_readings, pss_readings
+from ..machine.gauges import pss_readings
 from ..machine.geometry import ERROR_PARAMETERS, PROTOTYPE, Geometry, from_boundary, parameter_unit
-from ..machine.model import OrthoglideModel
+from ..machine.machine import Machine
 from ..machine.postures import POSTURES, commanded_actuators
 from ..machine.pss import PSSModel
 
@@ -69,14 +68,18 @@ class Discrepancy(NamedTuple):
         }
 
 
-def discrepancy(geometry: Geometry, grid: int = 3, pss_geometry: Geometry | None = None) -> Discrepancy:
+def discrepancy(geometry: Geometry, grid: int = 3, pss_geometry: Geometry | None = None, machine: Machine | None = None) -> Discrepancy:
     """Full model of ``geometry`` against the PSS model of ``pss_geometry``'s six parameters.
 
     ``pss_geometry`` defaults to ``geometry`` (the PSS model ignores what it cannot see).
+    ``machine``: a machine to move to ``geometry`` (in place) instead of building one.
     """
     pss_geometry = pss_geometry or geometry
     pss = PSSModel.from_geometry(pss_geometry)
-    solver = ClosureSolver(OrthoglideModel.from_geometry(geometry))
+    if machine is None:
+        machine = Machine(geometry)
+    machine.set_geometry(geometry)
+    solver = machine.solver
     model, data = solver.model, solver.model.createData()
     tcp_id = solver.omodel.frame_id("tcp")
     samples = workspace_samples(geometry, grid)
@@ -91,7 +94,7 @@ def discrepancy(geometry: Geometry, grid: int = 3, pss_geometry: Geometry | None
         tcp_diff = max(tcp_diff, float(np.linalg.norm(placement.translation - p_pss)))
         angle = max(angle, float(np.linalg.norm(pin.log3(placement.rotation))))
         residual = max(residual, result.residual_m)
-    readings = full_model_readings(geometry, solver=solver).readings
+    readings = machine.readings().readings
     reading_diff = float(np.max(np.abs(readings - pss_readings(pss_geometry))))
     return Discrepancy(tcp_diff, angle, residual, reading_diff, len(samples))
 
@@ -101,12 +104,18 @@ def random_six_parameter_geometry(rng: np.random.Generator, base: Geometry = PRO
     return base.replace(drho=tuple(rng.uniform(-scale_m, scale_m, 3)), dL=tuple(rng.uniform(-scale_m, scale_m, 3)))
 
 
-def six_parameter_agreement(base: Geometry = PROTOTYPE, samples: int = 20, seed: int = 0, grid: int = 3) -> Discrepancy:
-    """Worst full-vs-PSS discrepancy over ``base`` and ``samples`` random six-parameter draws."""
+def six_parameter_agreement(
+    base: Geometry = PROTOTYPE, samples: int = 20, seed: int = 0, grid: int = 3, machine: Machine | None = None
+) -> Discrepancy:
+    """Worst full-vs-PSS discrepancy over ``base`` and ``samples`` random six-parameter draws.
+
+    One machine (``machine``, or one built here) is moved through the geometries.
+    """
     base = base.nominal_with(drho=base.drho, dL=base.dL)
     rng = np.random.default_rng(seed)
     geometries = [base] + [random_six_parameter_geometry(rng, base) for _ in range(samples)]
-    results = [discrepancy(g, grid) for g in geometries]
+    machine = machine or Machine(base)
+    results = [discrepancy(g, grid, machine=machine) for g in geometries]
     return Discrepancy(
         max(r.max_tcp_difference_m for r in results),
         max(r.max_orientation_error_rad for r in results),
@@ -144,15 +153,20 @@ def beyond_assumptions(
     magnitudes: dict[str, tuple[float, ...]] | None = None,
     grid: int = 3,
     progress=None,
+    machine: Machine | None = None,
 ) -> list[ErrorEffect]:
-    """Discrepancy caused by each error parameter alone, at each magnitude."""
+    """Discrepancy caused by each error parameter alone, at each magnitude.
+
+    One machine (``machine``, or one built here) is moved through the geometries.
+    """
     magnitudes = magnitudes or DEFAULT_MAGNITUDES
+    machine = machine or Machine(base)
     out = []
     for name in parameters:
         unit = parameter_unit(name)
         for value in magnitudes[unit]:
             geometry = base.with_parameter(name, base.parameter(name) + from_boundary(name, value))
-            out.append(ErrorEffect(name, value, unit, discrepancy(geometry, grid, pss_geometry=base)))
+            out.append(ErrorEffect(name, value, unit, discrepancy(geometry, grid, pss_geometry=base, machine=machine)))
             if progress is not None:
                 progress()
     return out

@@ -20,6 +20,7 @@ import scipy.optimize
 from ..errors import OrthoglideError
 from ..machine.gauges import READINGS, pss_readings, pss_readings_jacobian
 from ..machine.geometry import PROTOTYPE, SIX_PARAMETERS, Geometry
+from ..machine.machine import Machine
 from .identifiability import analyse, describe_direction, scale_to_boundary_units
 from .measurement_model import MeasurementModel, MeasurementModelError
 from .sensitivity import resolve_parameters
@@ -132,6 +133,7 @@ def identify_nonlinear(
     tolerance: float = 1e-15,
     combine: np.ndarray | None = None,
     measurement: MeasurementModel | None = None,
+    machine: Machine | None = None,
 ) -> IdentificationResult:
     """Fit the full (or PSS) model's readings to ``readings`` with scipy's least_squares.
 
@@ -145,6 +147,9 @@ def identify_nonlinear(
         measurement: How the readings were measured (gauge model, gauge position,
             strokes); default: midline gauges at the leg's middle, at the start
             geometry's actuator limits.
+        machine: For the full model: a machine to move (in place) through the fit's
+            geometries instead of building a model per evaluation; it is left at the
+            last geometry evaluated.
 
     Raises:
         MeasurementModelError: the PSS model asked to fit bar-surface gauges, or the
@@ -166,8 +171,8 @@ def identify_nonlinear(
         predict = lambda g: pss_readings(g, measurement.design(g))  # noqa: E731
         derivative = lambda g: pss_readings_jacobian(g, measurement.design(g))[:, columns]  # noqa: E731
     elif model == "full":
-        predict = measurement.readings
-        derivative = lambda g: measurement.jacobian(g, names)  # noqa: E731
+        predict = lambda g: measurement.readings(g, machine)  # noqa: E731
+        derivative = lambda g: measurement.jacobian(g, names, machine)  # noqa: E731
     else:
         raise OrthoglideError(f"model must be 'full' or 'pss', got {model!r}")
     require_identifiable(S @ derivative(start), names)

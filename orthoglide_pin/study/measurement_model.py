@@ -32,7 +32,8 @@ import numpy as np
 from ..errors import OrthoglideError
 from ..machine.gauges import ExperimentDesign, bar_surface_readings, full_model_readings, paper_design
 from ..machine.geometry import Geometry
-from .sensitivity import ReadingSensitivity, resolve_parameters
+from ..machine.machine import Machine
+from .sensitivity import ReadingSensitivity, reading_sensitivity, resolve_parameters
 
 #: The gauge models a readings file may name.
 GAUGE_MODELS = ("midline", "bar_surface")
@@ -193,14 +194,22 @@ class MeasurementModel:
         """The experiment design of the twelve readings (for the noise covariance)."""
         return paper_design(geometry, self.gauge_fraction)
 
-    def readings(self, geometry: Geometry) -> np.ndarray:
-        """The twelve readings [m] this measurement gives on ``geometry``."""
+    def readings(self, geometry: Geometry, machine: Machine | None = None) -> np.ndarray:
+        """The twelve readings [m] this measurement gives on ``geometry``.
+
+        ``machine``: a machine to move to ``geometry`` (in place) and solve with, instead
+        of building a model.
+        """
         self.check_geometry(geometry)
+        if machine is not None:
+            machine.set_geometry(geometry)
         if self.gauge_model == "bar_surface":
-            return bar_surface_readings(geometry, self.bar_radius)
+            return bar_surface_readings(geometry, self.bar_radius, solver=None if machine is None else machine.solver)
+        if machine is not None:
+            return machine.readings(self.design(geometry)).readings
         return full_model_readings(geometry, design=self.design(geometry)).readings
 
-    def jacobian(self, geometry: Geometry, names: tuple[str, ...] | str) -> np.ndarray:
+    def jacobian(self, geometry: Geometry, names: tuple[str, ...] | str, machine: Machine | None = None) -> np.ndarray:
         """d(readings)/d(parameters) at ``geometry``, SI (12 x k).
 
         Midline gauges: exact (implicit function theorem through the closures). Bar
@@ -209,12 +218,15 @@ class MeasurementModel:
         """
         names = resolve_parameters(names)
         if self.gauge_model == "midline":
-            return ReadingSensitivity(geometry).jacobian(names, self.design(geometry))
+            if machine is None:
+                return ReadingSensitivity(geometry).jacobian(names, self.design(geometry))
+            machine.set_geometry(geometry)
+            return reading_sensitivity(machine).jacobian(names, self.design(geometry))
         columns = []
         for name in names:
             value = geometry.parameter(name)
-            up = self.readings(geometry.with_parameter(name, value + BAR_SURFACE_STEP))
-            down = self.readings(geometry.with_parameter(name, value - BAR_SURFACE_STEP))
+            up = self.readings(geometry.with_parameter(name, value + BAR_SURFACE_STEP), machine)
+            down = self.readings(geometry.with_parameter(name, value - BAR_SURFACE_STEP), machine)
             columns.append((up - down) / (2.0 * BAR_SURFACE_STEP))
         return np.column_stack(columns)
 

@@ -37,6 +37,7 @@ from ..errors import GeometryError
 from ..machine.closure import ClosureSolver
 from ..machine.gauges import READINGS, ExperimentDesign, observations_jacobian_from_midlines, paper_design, posture_tcp, reading_axes
 from ..machine.geometry import PARAMETERS, SIX_PARAMETERS, Geometry
+from ..machine.machine import Machine
 from ..machine.model import OrthoglideModel
 from ..machine.postures import posture_angle
 from ..machine.pss import PSSModel
@@ -101,12 +102,15 @@ class ReadingSensitivity:
 
     Args:
         geometry: The geometry at which to differentiate.
+        solver: A closure solver of ``geometry``'s regular model to reuse (for example a
+            :class:`~orthoglide_pin.machine.machine.Machine`'s; see :func:`reading_sensitivity`);
+            default: one is built.
     """
 
-    def __init__(self, geometry: Geometry) -> None:
+    def __init__(self, geometry: Geometry, solver: ClosureSolver | None = None) -> None:
         self.geometry = geometry
-        self.solver = ClosureSolver(OrthoglideModel.from_geometry(geometry))
-        sens = OrthoglideModel._load(generate_urdf(geometry, sensitivity=True), yaml.safe_load(generate_sidecar()), geometry)
+        self.solver = solver if solver is not None else ClosureSolver(OrthoglideModel.from_geometry(geometry, visuals=False))
+        sens = OrthoglideModel._load(generate_urdf(geometry, sensitivity=True), yaml.safe_load(generate_sidecar()), geometry, visuals=False)
         self.sens = sens
         self.sens_evaluator = ClosureSolver(sens)
         names = list(sens.model.names)
@@ -172,4 +176,13 @@ class ReadingSensitivity:
         return observations_jacobian_from_midlines(design, mid)
 
 
-__all__ = ["analytic_jacobian", "resolve_parameters", "ReadingSensitivity"]
+def reading_sensitivity(machine: Machine) -> ReadingSensitivity:
+    """The reading sensitivity at a machine's current geometry, built once per geometry.
+
+    It reuses the machine's closure solver and is kept in the machine's memo, which the
+    machine drops when its geometry changes.
+    """
+    return machine.memo("reading_sensitivity", lambda: ReadingSensitivity(machine.geometry, solver=machine.solver))
+
+
+__all__ = ["analytic_jacobian", "resolve_parameters", "reading_sensitivity", "ReadingSensitivity"]

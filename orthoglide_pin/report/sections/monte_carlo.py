@@ -6,8 +6,8 @@ import math
 
 import numpy as np
 
-from ...machine.gauges import full_model_readings
 from ...machine.geometry import SIX_PARAMETERS, Geometry
+from ...machine.machine import Machine
 from ...study.batch_identification import identify_pss_batch
 from ...study.covariance import least_squares_covariance, sample_reading_noise
 from ...study.sensitivity import analytic_jacobian
@@ -21,15 +21,18 @@ LABELS = (*SIX_PARAMETERS, "drho_x - dL_x", "drho_y - dL_y", "drho_z - dL_z")
 _DIFFERENCES = np.hstack([np.eye(3), -np.eye(3)])
 
 
-def estimate_errors(geometry: Geometry, sigma_mm: float, trials: int, seed: int) -> np.ndarray:
+def estimate_errors(geometry: Geometry, sigma_mm: float, trials: int, seed: int, machine: Machine | None = None) -> np.ndarray:
     """Estimate minus truth [mm] (trials x 6) of the PSS fit of noisy full-model readings.
 
     The truth is a random machine (six parameters in +-1 mm around ``geometry``'s nominal),
-    drawn, like the noise, from ``seed``.
+    drawn, like the noise, from ``seed``; ``machine`` is moved to it (in place) to simulate
+    the readings (default: one built here).
     """
     rng = np.random.default_rng(seed)
     truth_geometry = geometry.nominal_with(drho=tuple(rng.uniform(-1e-3, 1e-3, 3)), dL=tuple(rng.uniform(-1e-3, 1e-3, 3)))
-    clean = full_model_readings(truth_geometry).readings
+    machine = machine or Machine(truth_geometry)
+    machine.set_geometry(truth_geometry)
+    clean = machine.readings().readings
     truth = np.array([*truth_geometry.drho, *truth_geometry.dL])
     noise = sample_reading_noise(rng, sigma_mm * 1e-3, trials)
     # One stacked Gauss-Newton over every trial (the same fit as identify_nonlinear with model="pss").
@@ -46,7 +49,7 @@ def predicted_std_mm(geometry: Geometry, sigma_mm: float) -> np.ndarray:
 def section(context: ReportContext, settings: ReportSettings) -> Section:
     """Sample std of the estimates against eq. (12), as a table and histograms."""
     sigma_mm, n = context.sigma_mm, settings.monte_carlo_trials
-    errors = estimate_errors(context.geometry, sigma_mm, n, settings.seed)
+    errors = estimate_errors(context.geometry, sigma_mm, n, settings.seed, context.scratch_machine)
     all_errors = np.hstack([errors, errors @ _DIFFERENCES.T])
     predicted = predicted_std_mm(context.geometry, sigma_mm)
     figure = "monte_carlo.png"

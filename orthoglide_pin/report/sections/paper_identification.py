@@ -6,6 +6,7 @@ import numpy as np
 
 from ...machine.gauges import READINGS
 from ...machine.geometry import SIX_PARAMETERS, Geometry
+from ...machine.machine import Machine
 from ...study.identification import identify_linear, identify_nonlinear
 from ...study.paper_data import DIFFERENCES, difference_matrix, experiment_differences, experiment_readings
 from ...study.sensitivity import analytic_jacobian, resolve_parameters
@@ -29,10 +30,14 @@ def _record(result, labels) -> dict:
     }
 
 
-def fits(geometry: Geometry) -> dict:
+def fits(geometry: Geometry, machine: Machine | None = None) -> dict:
     """Fits keyed ``"experiment:set:method"``: experiments 2 and 3 linear (eq. 11 pseudoinverse)
-    and nonlinear (full model) for the sets all, rho, L; experiment 1 linear with {rho}."""
+    and nonlinear (full model) for the sets all, rho, L; experiment 1 linear with {rho}.
+
+    ``machine``: moved (in place) through the nonlinear fits' geometries; default: one built here.
+    """
     nominal = geometry.nominal()
+    machine = machine or Machine(nominal)
     J = analytic_jacobian(nominal)
     out = {}
     for e in (2, 3):
@@ -40,7 +45,7 @@ def fits(geometry: Geometry) -> dict:
         for spec in ("all", "rho", "L"):
             columns = [SIX_PARAMETERS.index(n) for n in resolve_parameters(spec)]
             out[f"{e}:{spec}:linear"] = identify_linear(y, J[:, columns], spec)
-            out[f"{e}:{spec}:nonlinear"] = identify_nonlinear(y, spec, start=nominal, tolerance=1e-12)
+            out[f"{e}:{spec}:nonlinear"] = identify_nonlinear(y, spec, start=nominal, tolerance=1e-12, machine=machine)
     y1 = experiment_differences(1) * 1e-3
     out["1:rho:linear"] = identify_linear(y1, J[:, :3], "rho", combine=difference_matrix())
     return out
@@ -49,7 +54,7 @@ def fits(geometry: Geometry) -> dict:
 def section(context: ReportContext, settings: ReportSettings) -> Section:
     """The estimates and residual rms of every fit, in a table and in ``report.json``."""
     rows, records = [], {}
-    for key, result in fits(context.geometry).items():
+    for key, result in fits(context.geometry, context.scratch_machine).items():
         e, spec, method = key.split(":")
         rows.append(
             [

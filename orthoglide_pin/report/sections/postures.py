@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...machine.postures import solve_postures
-from ...machine.pss import PSSModel
 from .. import markdown as md
 from ..section import ReportContext, Section
 from ..settings import ReportSettings
@@ -30,9 +28,9 @@ def _mm(x) -> list[float]:
 
 def section(context: ReportContext, settings: ReportSettings) -> Section:
     """Actuator values, TCP of both models and closure evidence for each posture."""
-    pss = PSSModel.from_geometry(context.geometry)
+    pss = context.machine.pss
     rows, records = [], []
-    for sol in solve_postures(context.geometry):
+    for sol in context.machine.postures():
         p_pss = pss.direct_kinematics(sol.rho)
         diff = float(np.linalg.norm(sol.tcp - p_pss)) * 1e3
         # positions to 1e-6 mm in the table (the JSON keeps every digit)

@@ -8,7 +8,7 @@ from ...machine.gauges import READINGS
 from ...machine.geometry import ERROR_PARAMETERS, PARAMETERS, SIX_PARAMETERS, parameter_unit
 from ...study.covariance import least_squares_covariance
 from ...study.identifiability import analyse, describe_direction, scale_to_boundary_units
-from ...study.sensitivity import ReadingSensitivity, analytic_jacobian, resolve_parameters
+from ...study.sensitivity import analytic_jacobian, reading_sensitivity, resolve_parameters
 from .. import markdown as md
 from .. import plots
 from ..section import ReportContext, Section
@@ -68,7 +68,7 @@ def section(context: ReportContext, settings: ReportSettings) -> Section:
     """Jacobian heat map, eq. (11) check, identifiability table and singular values."""
     geometry, sigma_mm = context.geometry, context.sigma_mm
     names_all = tuple(PARAMETERS)
-    J_all = ReadingSensitivity(geometry).jacobian(names_all)
+    J_all = reading_sensitivity(context.machine).jacobian(names_all)
     J_all_b = scale_to_boundary_units(J_all, names_all)
     units = [parameter_unit(n) for n in names_all]
     plots.sensitivity_heatmap(J_all_b, READINGS, names_all, units, context.folder / "sensitivity.png")

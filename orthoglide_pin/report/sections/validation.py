@@ -9,9 +9,8 @@ from __future__ import annotations
 import numpy as np
 
 from ...errors import OrthoglideError
-from ...machine.closure import ClosureSolver
 from ...machine.geometry import Geometry, from_boundary
-from ...machine.model import OrthoglideModel
+from ...machine.machine import Machine
 from ...machine.postures import tcp_position
 from ...machine.pss import PSSModel
 from ...study.comparison import beyond_assumptions, six_parameter_agreement
@@ -34,8 +33,10 @@ EFFECT_HEADER = (
 )
 
 
-def workspace_maps(geometry: Geometry, points: int) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+def workspace_maps(geometry: Geometry, points: int, machine: Machine | None = None) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     """Full-vs-PSS TCP distance [mm] over the z = 0 slice, nominal commands.
+
+    ``machine`` is moved (in place) to each map's geometry; default: one built here.
 
     Returns:
         The grid (``points`` values per axis, TCP x and y) [mm], and per map title a
@@ -46,8 +47,10 @@ def workspace_maps(geometry: Geometry, points: int) -> tuple[np.ndarray, dict[st
     nominal = PSSModel.from_geometry(geometry.nominal())
     pss = PSSModel.from_geometry(geometry)
     maps = {}
+    machine = machine or Machine(geometry)
     for title, g in (("six parameters of this geometry", geometry), (f"with {MAP_TILT} + {MAP_TILT_DEG:g} deg", tilted)):
-        solver = ClosureSolver(OrthoglideModel.from_geometry(g))
+        machine.set_geometry(g)
+        solver = machine.solver
         data = solver.omodel.model.createData()
         values = np.full((points, points), np.nan)  # NaN: outside the actuator limits
         for i, y in enumerate(xs):
@@ -65,11 +68,12 @@ def workspace_maps(geometry: Geometry, points: int) -> tuple[np.ndarray, dict[st
 def section(context: ReportContext, settings: ReportSettings) -> Section:
     """Six-parameter agreement, error effects at 0.1 mm or 0.1 deg, workspace maps."""
     geometry = context.geometry
-    six = six_parameter_agreement(geometry, samples=settings.samples, seed=settings.seed, grid=settings.grid)
-    effects = beyond_assumptions(geometry.nominal_with(drho=geometry.drho, dL=geometry.dL), grid=settings.grid)
+    machine = context.scratch_machine
+    six = six_parameter_agreement(geometry, samples=settings.samples, seed=settings.seed, grid=settings.grid, machine=machine)
+    effects = beyond_assumptions(geometry.nominal_with(drho=geometry.drho, dL=geometry.dL), grid=settings.grid, machine=machine)
     s6 = {**six.to_mm(), "geometries": settings.samples + 1}
     effect_records = [e.to_mm() for e in effects]
-    xs_mm, maps = workspace_maps(geometry, settings.workspace_grid)
+    xs_mm, maps = workspace_maps(geometry, settings.workspace_grid, machine)
     figure = "workspace_difference.png"
     plots.workspace_difference(xs_mm, xs_mm, maps, context.folder / figure)
     rows = [
