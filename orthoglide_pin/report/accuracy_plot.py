@@ -37,23 +37,55 @@ def accuracy_slices(result: AccuracyMap, title: str, path: str | Path) -> Path:
     import matplotlib.pyplot as plt
 
     levels = slice_levels(result)
-    axis_mm = result.axis * 1e3
-    index = {round(v, 12): k for k, v in enumerate(result.axis.tolist())}
     vmax = max(result.max * 1e3, 1e-12)
     fig, axes = plt.subplots(1, len(levels), figsize=(4.4 * len(levels) + 1.0, 4.4), squeeze=False, layout="constrained")
     for ax, level in zip(axes[0], levels):
-        values = np.full((len(axis_mm), len(axis_mm)), np.nan)
-        on = np.abs(result.targets[:, 2] - level) < 1e-12
-        for (x, y, _), e in zip(result.targets[on], result.norms[on]):
-            values[index[round(y, 12)], index[round(x, 12)]] = e * 1e3
-        mesh = ax.pcolormesh(axis_mm, axis_mm, np.ma.masked_invalid(values), shading="nearest", cmap="viridis", vmin=0.0, vmax=vmax)
-        ax.set_title(f"z = {level * 1e3:g} mm (max {np.nanmax(values):.3g} mm)", fontsize=9)
-        ax.set_xlabel("target x [mm]")
-        ax.set_ylabel("target y [mm]")
-        ax.set_aspect("equal")
+        mesh = _slice(ax, result, level, vmax)
+        worst = result.norms[np.abs(result.targets[:, 2] - level) < 1e-12].max() * 1e3
+        ax.set_title(f"z = {level * 1e3:g} mm (max {worst:.3g} mm)", fontsize=9)
     fig.colorbar(mesh, ax=axes[0].tolist(), label="|TCP error| [mm] (linear, from 0)")
     fig.suptitle(f"{title}: max {result.max * 1e3:.3g} mm, rms {result.rms * 1e3:.3g} mm (blank: outside the workspace)", fontsize=10)
     path = Path(path)
     fig.savefig(path, dpi=100)
     plt.close(fig)
     return path
+
+
+def accuracy_comparison(maps: dict[str, AccuracyMap], path: str | Path) -> Path:
+    """Write ``path`` (PNG): one row per controller model, the same z slices (those of
+    the first map) and one linear colour scale from 0 for every panel."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    first = next(iter(maps.values()))
+    levels = slice_levels(first)
+    vmax = max(max(m.max for m in maps.values()) * 1e3, 1e-12)
+    fig, axes = plt.subplots(
+        len(maps), len(levels), figsize=(3.6 * len(levels) + 1.2, 3.3 * len(maps)), squeeze=False, layout="constrained"
+    )
+    for row, (label, result) in zip(axes, maps.items()):
+        for ax, level in zip(row, levels):
+            mesh = _slice(ax, result, level, vmax)
+            ax.set_title(f"{label}: z = {level * 1e3:g} mm", fontsize=8)
+    fig.colorbar(mesh, ax=axes.ravel().tolist(), label="|TCP error| [mm] (linear, from 0)")
+    fig.suptitle("TCP error of the true machine per controller model (blank: outside the workspace)", fontsize=10)
+    path = Path(path)
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path
+
+
+def _slice(ax, result: AccuracyMap, level: float, vmax: float):
+    axis_mm = result.axis * 1e3
+    index = {round(v, 12): k for k, v in enumerate(result.axis.tolist())}
+    values = np.full((len(axis_mm), len(axis_mm)), np.nan)
+    on = np.abs(result.targets[:, 2] - level) < 1e-12
+    for (x, y, _), e in zip(result.targets[on], result.norms[on]):
+        values[index[round(y, 12)], index[round(x, 12)]] = e * 1e3
+    mesh = ax.pcolormesh(axis_mm, axis_mm, np.ma.masked_invalid(values), shading="nearest", cmap="viridis", vmin=0.0, vmax=vmax)
+    ax.set_xlabel("target x [mm]", fontsize=8)
+    ax.set_ylabel("target y [mm]", fontsize=8)
+    ax.set_aspect("equal")
+    return mesh

@@ -25,7 +25,18 @@ from ..machine.geometry import Geometry
 from ..study.covariance import check_sigma
 from . import markdown as md
 from .section import ReportContext, Section
-from .sections import geometry, monte_carlo, paper_figures, paper_identification, postures, precision, sensitivity, validation, viewer
+from .sections import (
+    calibration_accuracy,
+    geometry,
+    monte_carlo,
+    paper_figures,
+    paper_identification,
+    postures,
+    precision,
+    sensitivity,
+    validation,
+    viewer,
+)
 from .settings import QUICK, ReportSettings
 
 __all__ = ["QUICK", "SECTIONS", "ReportSettings", "build_sections", "write_report"]
@@ -40,6 +51,7 @@ SECTIONS = (
     paper_identification.section,
     monte_carlo.section,
     paper_figures.section,
+    calibration_accuracy.section,
     viewer.section,
 )
 

@@ -18,6 +18,7 @@ class ReportSettings:
         monte_carlo_trials: Simulated noisy experiments of the Monte Carlo check.
         seed: Seed of every random draw of the report.
         viewer: Write the meshcat page of the postures (starts a meshcat server).
+        accuracy_grid: Targets per axis of the accuracy maps of the calibration example.
     """
 
     samples: int = 20
@@ -26,7 +27,8 @@ class ReportSettings:
     monte_carlo_trials: int = 1000
     seed: int = 0
     viewer: bool = True
+    accuracy_grid: int = 5
 
 
 #: Reduced settings: the whole report in a few seconds (tests, ``orthoglide report --quick``).
-QUICK = ReportSettings(samples=2, grid=2, workspace_grid=5, monte_carlo_trials=40, viewer=False)
+QUICK = ReportSettings(samples=2, grid=2, workspace_grid=5, monte_carlo_trials=40, viewer=False, accuracy_grid=3)

@@ -1,0 +1,40 @@
+"""The report's calibration-accuracy section, on its own on a small case."""
+
+import numpy as np
+
+from orthoglide_pin.machine.closure import ClosureSolver
+from orthoglide_pin.machine.geometry import PROTOTYPE
+from orthoglide_pin.machine.model import OrthoglideModel
+from orthoglide_pin.machine.postures import tcp_position
+from orthoglide_pin.machine.pss import PSSModel
+from orthoglide_pin.report.section import ReportContext
+from orthoglide_pin.report.sections.calibration_accuracy import section
+from orthoglide_pin.report.settings import QUICK
+from orthoglide_pin.study.calibration_example import example_truth
+
+
+def test_calibration_accuracy_section(tmp_path):
+    result = section(ReportContext(PROTOTYPE, 0.01, tmp_path), QUICK)
+    assert (tmp_path / "calibration_accuracy.png").read_bytes()[:4] == b"\x89PNG"
+    maps = result.data["calibration_accuracy"]["maps"]
+    assert set(maps) == {
+        "nominal",
+        "six parameters (noise-free)",
+        "six + actuator tilts (noise-free)",
+        "six parameters (sigma 0.01 mm)",
+        "six + actuator tilts (sigma 0.01 mm)",
+    }
+    # the nominal controller's errors, recomputed: nominal eq. (3), then a fresh closure of the true machine
+    truth = example_truth(PROTOTYPE)
+    solver = ClosureSolver(OrthoglideModel.from_geometry(truth))
+    data = solver.model.createData()
+    nominal = maps["nominal"]
+    targets = np.array(nominal["grid"]["targets_mm"]) * 1e-3
+    commands = PSSModel.from_geometry(PROTOTYPE).inverse_kinematics(targets)
+    expected = np.array([tcp_position(solver.omodel, data, solver.solve(rho).q) for rho in commands]) - targets
+    np.testing.assert_allclose(np.array(nominal["grid"]["errors_mm"]), expected * 1e3, atol=1e-9)
+    assert abs(nominal["max_mm"] - np.linalg.norm(expected, axis=1).max() * 1e3) < 1e-9
+    # noise-free, the twelve parameters recover the machine; the six do not absorb the tilts
+    assert maps["six + actuator tilts (noise-free)"]["max_mm"] < 1e-6
+    assert 0.1 < maps["six parameters (noise-free)"]["max_mm"] < nominal["max_mm"]
+    assert "not the report's geometry" in result.markdown
