@@ -30,9 +30,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import pinocchio as pin
 import yaml
 
+from ..closedchain.implicit import frame_sensitivity
 from ..errors import GeometryError
 from ..machine.closure import ClosureSolver
 from ..machine.gauges import READINGS, ExperimentDesign, observations_jacobian_from_midlines, paper_design, posture_tcp, reading_axes
@@ -142,21 +142,16 @@ class ReadingSensitivity:
 
     def midline_jacobians(self, q: np.ndarray, C: np.ndarray) -> dict[int, tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
         """Per leg axis: B, dB, C, dC (positions and their 3 x k derivatives) at a closed ``q``."""
-        model = self.sens.model
-        qs = self.to_sensitivity_q(q)
-        _, Jc = self.sens_evaluator.evaluate(qs)  # also runs computeJointJacobians
+        frames = [f"{leg}_{end}" for leg in "xyz" for end in "BC"]
+        # The generic implicit-function sensitivity; it leaves the frame placements at q.
+        S = frame_sensitivity(self.sens_evaluator, self.to_sensitivity_q(q), frames, C, free_v=self.passive)
         data = self.sens_evaluator.data
-        pin.updateFramePlacements(model, data)
-        Jp = Jc[:, self.passive]
-        dqp = -np.linalg.lstsq(Jp, Jc @ C, rcond=1e-10)[0]
         out = {}
-        for i, leg in enumerate("xyz"):
+        for i in range(3):
             ends = []
-            for frame in (f"{leg}_B", f"{leg}_C"):
-                fid = self.sens.frame_id(frame)
-                Jf = pin.getFrameJacobian(model, data, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[:3]
-                ends.append(data.oMf[fid].translation.copy())
-                ends.append(Jf[:, self.passive] @ dqp + Jf @ C)
+            for k in (2 * i, 2 * i + 1):
+                ends.append(data.oMf[self.sens.frame_id(frames[k])].translation.copy())
+                ends.append(S[k, :3])
             out[i] = tuple(ends)
         return out
 
