@@ -218,3 +218,14 @@ def test_bad_loads_and_buckling_give_one_line_errors():
     with pytest.raises(ElastostaticError, match="XMax.*too large") as info:
         model.solve(RHO, make_loads(tcp_wrench=(0, 0, -5e6, 0, 0, 0)), posture="XMax")
     assert "\n" not in str(info.value)
+
+
+def test_stiffness_at_zero_is_actuator_in_series_with_two_bars():
+    # At Zero each leg lies along its actuator axis: a force along x loads the X actuator
+    # and the X leg's two bars axially, in series (hand derivation).
+    model = ElastostaticModel(PROTOTYPE)
+    stiffness = model.stiffness(model.solve(np.full(3, PROTOTYPE.L)))
+    area, _ = _tube_by_hand()
+    bars = 2 * PROTOTYPE.stiffness.material.young_modulus_Pa * area / PROTOTYPE.L
+    expected = 1 / (1 / PROTOTYPE.stiffness.actuator_stiffness_N_per_m + 1 / bars)
+    np.testing.assert_allclose(stiffness.translational_eigenvalues, [expected] * 3, rtol=1e-12)

@@ -37,6 +37,7 @@ COMMANDS = (
     "accuracy",
     "report",
     "view",
+    "stiffness",
 )
 
 
