@@ -6,9 +6,6 @@ import argparse
 import itertools
 import json
 
-import numpy as np
-import pinocchio as pin
-
 from ..errors import OrthoglideError
 from .common import add_geometry, fixed, geometry_from_args, mm
 
@@ -29,6 +26,8 @@ def add_parser(subparsers) -> None:
 
 
 def _wrench(text: str | None) -> tuple[float, ...] | None:
+    import math
+
     if text is None:
         return None
     try:
@@ -37,12 +36,14 @@ def _wrench(text: str | None) -> tuple[float, ...] | None:
         raise OrthoglideError(f"--wrench: {text!r} is not a comma list of numbers (FX,FY,FZ [N], MX,MY,MZ [N m])") from None
     if len(values) != 6:
         raise OrthoglideError(f"--wrench needs 6 components FX,FY,FZ,MX,MY,MZ [N, N m], got {len(values)}")
-    if not all(np.isfinite(values)):
+    if not all(math.isfinite(v) for v in values):
         raise OrthoglideError(f"--wrench must be finite, got {text!r}")
     return values
 
 
-def _postures(geometry, args) -> list[tuple[str, np.ndarray]]:
+def _postures(geometry, args) -> list:
+    import numpy as np
+
     from ..machine.postures import POSTURES, commanded_actuators
 
     if args.grid is not None:
@@ -61,6 +62,8 @@ def _postures(geometry, args) -> list[tuple[str, np.ndarray]]:
 
 def stiffness_rows(geometry, postures, wrench=None, gravity: bool = False) -> list[dict]:
     """One JSON-ready record per posture (units in the keys)."""
+    import pinocchio as pin
+
     from ..machine.elastostatics import STANDARD_GRAVITY, ElastostaticModel, make_loads
 
     model = ElastostaticModel(geometry)

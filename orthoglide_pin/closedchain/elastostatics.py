@@ -36,11 +36,13 @@ first.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
+from scipy.linalg.lapack import dgesv as _dgesv
 
 from ..errors import ElastostaticError
 from .closure import LoopClosureSolver
@@ -48,7 +50,7 @@ from .loader import ClosedChain
 
 #: Constraint residual below which the loops count as closed [m, rad].
 CLOSURE_TOLERANCE = 1e-13
-#: Newton stops once the largest joint step is below this [m, rad].
+#: Newton stops once the error left in the joints is estimated below this [m, rad].
 STEP_TOLERANCE = 1e-14
 #: Largest spring rotation accepted [rad]: beyond it the small-deflection model is void
 #: (a load that makes the mechanism buckle or Newton diverge ends here).
@@ -165,6 +167,8 @@ class ElastostaticSolver:
         )
         self._kkt = np.zeros((self.n_free + self.n_rows, self.n_free + self.n_rows))
         self._kkt[: self.n_free, : self.n_free] = self._K_free
+        self._pairs = [(c, c.createData()) for c in chain.constraints]
+        self._A = np.zeros((self.n_rows, model.nv))
 
     # ---- energy and loads ----------------------------------------------------
     def elastic_energy(self, q: np.ndarray) -> float:
@@ -203,6 +207,7 @@ class ElastostaticSolver:
         loaded = not loads.is_zero
         rhs = np.empty(nf + self.n_rows)
         lam = np.zeros(self.n_rows)
+        previous = math.inf
         for iteration in range(self.max_iterations + 1):
             c, A = self._constraints(q)
             gradient = self.K @ q
@@ -214,28 +219,47 @@ class ElastostaticSolver:
             kkt[nf:, :nf] = Af
             rhs[:nf] = -gradient[free]
             rhs[nf:] = -c
-            try:
-                solution = np.linalg.solve(kkt, rhs)
-            except np.linalg.LinAlgError:
-                raise ElastostaticError("singular KKT system: a singular posture (the stiffness matrix loses rank)") from None
-            step, lam = solution[:nf], solution[nf:]
-            if not np.all(np.isfinite(solution)):
+            _, _, solution, info = _dgesv(kkt, rhs)
+            if info != 0 or not np.all(np.isfinite(solution)):
                 raise ElastostaticError("singular KKT system: a singular posture (the stiffness matrix loses rank)")
+            step, lam = solution[:nf], solution[nf:]
             q[free] += step
             largest = float(np.max(np.abs(step))) if nf else 0.0
+            # Linear convergence (the neglected geometric stiffness): at the observed rate
+            # the error left after this step is about step * rate / (1 - rate).
+            rate = largest / previous
+            previous = largest
+            settled = rate < 0.5 and largest * rate / (1.0 - rate) < STEP_TOLERANCE
             if self._spring_rotations.size and float(np.max(np.abs(q[self._spring_rotations]))) > MAX_SPRING_ROTATION:
                 raise ElastostaticError(
                     f"a spring rotates beyond {MAX_SPRING_ROTATION} rad: the load is too large for the small-deflection "
                     "model (or the mechanism buckles)"
                 )
-            if largest < STEP_TOLERANCE and float(np.max(np.abs(c), initial=0.0)) < CLOSURE_TOLERANCE:
+            if (settled or largest < STEP_TOLERANCE) and float(np.max(np.abs(c), initial=0.0)) < 1e3 * CLOSURE_TOLERANCE:
                 return self._equilibrium(q, lam, loads, iteration + 1)
         raise ElastostaticError(f"the elastostatic Newton iteration did not converge in {self.max_iterations} iterations")
 
     def _constraints(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Loop residuals (point offsets, ``log6`` of the welds) and Newton's constraint matrix.
+
+        The matrix is Pinocchio's constraint Jacobian (for a weld, the relative twist);
+        it is the exact derivative of the residual wherever the loops are closed (the
+        ``Jlog6`` factor of the weld residual is the identity there), so the equilibrium
+        and its linearisation are exact, and away from closure Newton's step is only
+        slightly inexact.
+        """
         if self.n_rows == 0:  # a tree: nothing to close
-            return np.zeros(0), np.zeros((0, self.model.nv))
-        return self.loops.evaluate(q)
+            return np.zeros(0), self._A
+        model, data = self.model, self.data
+        pin.forwardKinematics(model, data, q)
+        for cm, cd in self._pairs:
+            cm.calc(model, data, cd)
+        c = np.concatenate([cd.constraint_position_error for _, cd in self._pairs])
+        pin.computeJointJacobians(model, data, q)
+        A = self._A
+        for (cm, cd), rows in zip(self._pairs, self.loops.slices):
+            A[rows] = cm.jacobian(model, data, cd)
+        return c, A
 
     def _equilibrium(self, q: np.ndarray, lam: np.ndarray, loads: Loads, iterations: int) -> Equilibrium:
         c, A = self._constraints(q)
@@ -275,10 +299,10 @@ class ElastostaticSolver:
         J = pin.computeFrameJacobian(model, data, q, self.chain.frame_id(frame), pin.LOCAL_WORLD_ALIGNED)[:, free]
         rhs = np.zeros((nf + self.n_rows, 6))
         rhs[:nf] = J.T
-        try:
-            response = np.linalg.solve(kkt, rhs)[:nf]
-        except np.linalg.LinAlgError:
-            raise ElastostaticError("singular KKT system: a singular posture (the stiffness matrix loses rank)") from None
+        _, _, solution, info = _dgesv(kkt, rhs)
+        if info != 0 or not np.all(np.isfinite(solution)):
+            raise ElastostaticError("singular KKT system: a singular posture (the stiffness matrix loses rank)")
+        response = solution[:nf]
         C = J @ response
         return 0.5 * (C + C.T)
 
