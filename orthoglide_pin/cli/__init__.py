@@ -35,6 +35,7 @@ COMMANDS = (
     "calibrate",
     "compensate",
     "accuracy",
+    "design",
     "report",
     "view",
     "stiffness",

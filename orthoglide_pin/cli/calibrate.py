@@ -94,6 +94,8 @@ def run(args: argparse.Namespace) -> int:
         observations, recorded = readings_file.readings, readings_file.measurement
         source = args.readings
     measurement = resolve_measurement(recorded, args.gauge_model, bar_radius, args.gauge_fraction, source)
+    if combine is None:
+        labels = measurement.names(geometry)  # a protocol's readings (header), else the paper's twelve
     sigma_mm, sigma_from = _sigma(args.sigma, measurement)
     check_sigma(sigma_mm)
     if args.method == "linear":
@@ -110,7 +112,7 @@ def run(args: argparse.Namespace) -> int:
         result = _identify(
             identify_nonlinear, names, combine, observations, names, geometry, args.model, combine=combine, measurement=measurement
         )
-    S = np.eye(len(READINGS)) if combine is None else combine
+    S = np.eye(len(labels)) if combine is None else combine
     noise = S @ measurement.design(geometry).noise_covariance(sigma_mm) @ S.T  # mm^2
     corrections = {n: to_boundary(n, v) for n, v in result.parameters.items()}
     absolute = {n: to_boundary(n, result.geometry.parameter(n)) for n in names}

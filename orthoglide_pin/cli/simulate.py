@@ -31,6 +31,11 @@ def add_parser(subparsers) -> None:
         metavar="F",
         help="midline gauges at this fraction of the leg, 0 carriage .. 1 platform (default 0.5)",
     )
+    parser.add_argument(
+        "--protocol",
+        metavar="FILE.yaml",
+        help="simulate the readings of this measurement protocol (orthoglide design) instead of the paper's twelve",
+    )
     parser.add_argument("--json", action="store_true", help="print one JSON object (lengths in mm)")
     parser.set_defaults(handler=run)
 
@@ -38,7 +43,7 @@ def add_parser(subparsers) -> None:
 def run(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from ..machine.gauges import READINGS, full_model_readings
+    from ..machine.gauges import full_model_readings
     from ..study.covariance import check_sigma, sample_reading_noise
     from ..study.measurement_model import MeasurementModel
     from ..study.measurements import write_readings
@@ -48,24 +53,33 @@ def run(args: argparse.Namespace) -> int:
         raise OrthoglideError(f"--bar-radius must be positive, got {args.bar_radius}")
     if args.sigma is not None:
         check_sigma(args.sigma)
+    protocol = None
+    if args.protocol is not None:
+        from ..study.protocol import load_protocol
+
+        if args.bar_radius is not None or args.gauge_fraction is not None:
+            raise OrthoglideError("--protocol gives each reading's gauge (midline, its own fraction): drop --bar-radius / --gauge-fraction")
+        protocol = load_protocol(args.protocol, geometry)[0]
     measurement = MeasurementModel(
         gauge_model="midline" if args.bar_radius is None else "bar_surface",
         bar_radius=None if args.bar_radius is None else args.bar_radius * 1e-3,
         gauge_fraction=0.5 if args.gauge_fraction is None else args.gauge_fraction,
         sigma=None if args.sigma is None else args.sigma * 1e-3,
+        protocol=protocol,
     )
+    names = measurement.names(geometry)
     experiment = full_model_readings(geometry, design=measurement.design(geometry))
     readings = measurement.readings(geometry) if measurement.gauge_model != "midline" else experiment.readings.copy()
     if args.sigma is not None:
         readings += sample_reading_noise(np.random.default_rng(args.seed), args.sigma * 1e-3, 1, measurement.design(geometry))[0]
     source = f"simulated by orthoglide simulate (full model; geometry: {args.geometry or 'built-in prototype'}; seed: {args.seed})"
-    write_readings(args.out, readings, force=args.force, header=measurement.header(geometry, source))
+    write_readings(args.out, readings, force=args.force, header=measurement.header(geometry, source), names=names)
     if args.json:
         print(
             json.dumps(
                 {
                     "units": "mm",
-                    "readings_mm": dict(zip(READINGS, mm(readings))),
+                    "readings_mm": dict(zip(names, mm(readings))),
                     "sigma_mm": args.sigma,
                     "closure_residual_mm": experiment.closure_residual_m * 1e3,
                     "out": str(args.out),
@@ -73,9 +87,11 @@ def run(args: argparse.Namespace) -> int:
             )
         )
         return 0
-    print(f"Twelve gauge readings (full model), written to {args.out}")
-    print(f"{'reading':8} {'value [mm]':>12}")
-    for name, value in zip(READINGS, mm(readings)):
-        print(f"{name:8} {value:12.6f}")
-    print(f"largest closure residual over the seven postures: {experiment.closure_residual_m * 1e3:.2e} mm")
+    what = "Twelve gauge readings" if protocol is None else f"{len(names)} gauge readings of {args.protocol}"
+    print(f"{what} (full model), written to {args.out}")
+    print(f"{'reading':12} {'value [mm]':>12}")
+    for name, value in zip(names, mm(readings)):
+        print(f"{name:12} {value:12.6f}")
+    postures = len(measurement.design(geometry).postures)
+    print(f"largest closure residual over the {postures} postures: {experiment.closure_residual_m * 1e3:.2e} mm")
     return 0

@@ -18,7 +18,7 @@ import numpy as np
 import scipy.optimize
 
 from ..errors import OrthoglideError
-from ..machine.gauges import READINGS, pss_readings, pss_readings_jacobian
+from ..machine.gauges import READINGS, ExperimentDesign, pss_readings, pss_readings_jacobian
 from ..machine.geometry import PROTOTYPE, SIX_PARAMETERS, Geometry
 from ..machine.machine import Machine
 from .identifiability import analyse, describe_direction, scale_to_boundary_units
@@ -70,8 +70,12 @@ def check_readings(readings: np.ndarray, count: int = len(READINGS)) -> np.ndarr
     return readings
 
 
-def _combination(combine: np.ndarray | None) -> np.ndarray:
-    return np.eye(len(READINGS)) if combine is None else np.asarray(combine, dtype=float)
+def _combination(combine: np.ndarray | None, count: int = len(READINGS)) -> np.ndarray:
+    return np.eye(count) if combine is None else np.asarray(combine, dtype=float)
+
+
+def _count(design: ExperimentDesign | None) -> int:
+    return len(READINGS) if design is None else len(design.observations)
 
 
 def require_identifiable(jacobian_si: np.ndarray, names: tuple[str, ...]) -> None:
@@ -97,6 +101,7 @@ def identify_linear(
     start: Geometry | None = None,
     predicted: np.ndarray | None = None,
     combine: np.ndarray | None = None,
+    design: ExperimentDesign | None = None,
 ) -> IdentificationResult:
     """Pseudoinverse of the Jacobian: ``theta = J^+ (readings - predicted)``.
 
@@ -109,13 +114,16 @@ def identify_linear(
         predicted: Twelve readings of ``start`` (default: zero, as for a nominal geometry).
         combine: Optional (m x 12) matrix of observed combinations of readings (e.g. the
             differences of Table 1).
+        design: The readings' experiment design (default: the paper's twelve); the
+            Jacobian and ``predicted`` then have one row per observation of it.
     """
     names = resolve_parameters(names)
-    S = _combination(combine)
+    count = _count(design)
+    S = _combination(combine, count)
     readings = check_readings(readings, S.shape[0])
     J = np.asarray(jacobian_si)
-    if J.shape != (len(READINGS), len(names)):
-        raise ValueError(f"the Jacobian must be {len(READINGS)} x {len(names)} (one column per parameter), got {J.shape}")
+    if J.shape != (count, len(names)):
+        raise ValueError(f"the Jacobian must be {count} x {len(names)} (one column per parameter), got {J.shape}")
     J = S @ J
     require_identifiable(J, names)
     before = readings - (np.zeros(S.shape[0]) if predicted is None else S @ predicted)
@@ -138,7 +146,7 @@ def identify_nonlinear(
     """Fit the full (or PSS) model's readings to ``readings`` with scipy's least_squares.
 
     Args:
-        readings: The twelve readings [m].
+        readings: The readings [m] (the twelve of the paper, or those of the measurement's protocol).
         names: Parameters to identify (the others stay at ``start``'s values).
         start: Start geometry (default: the prototype).
         model: ``"full"`` (closed-chain Pinocchio model) or ``"pss"`` (six parameters only).
@@ -156,11 +164,11 @@ def identify_nonlinear(
             readings' strokes are not the start geometry's postures.
     """
     names = resolve_parameters(names)
-    S = _combination(combine)
-    readings = check_readings(readings, S.shape[0])
     start = start or PROTOTYPE
     measurement = measurement or MeasurementModel()
     measurement.check_geometry(start)
+    S = _combination(combine, _count(measurement.design(start)))
+    readings = check_readings(readings, S.shape[0])
     if model == "pss":
         extra = [n for n in names if n not in SIX_PARAMETERS]
         if extra:

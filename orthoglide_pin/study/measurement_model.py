@@ -15,17 +15,23 @@ is also what predicts the readings of a geometry, so that ``simulate`` and
 ``stroke_max_mm`` / ``stroke_min_mm`` are the Max and Min postures' TCP strokes the
 readings were taken at (the geometry's actuator limits in the paper's experiment);
 ``sigma_mm`` is the std of the noise of one raw gauge reading when it is known (a
-simulation records it). Keys are registered in :data:`HEADER_KEYS`; a file with an
+simulation records it). ``protocol`` holds a general measurement protocol (see
+:mod:`~orthoglide_pin.study.protocol` and ``orthoglide design``) as one line of JSON, the
+list of readings ``[{name, leg, fraction, direction, tcp_mm}, ...]``: the file's rows are
+then that protocol's readings (midline gauges; each reading carries its own gauge position
+and posture, so ``gauge_fraction`` and the strokes do not apply). Keys are registered in :data:`HEADER_KEYS`; a file with an
 unknown key is refused rather than half understood. To add a key, add an entry there
 (and a row to the documentation).
 """
 
 from __future__ import annotations
 
+import json
 import math
 import re
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -81,6 +87,19 @@ def _text(key: str, text: str) -> str:
     return text
 
 
+def _protocol(key: str, text: str):
+    from .protocol import ProtocolError, protocol_from_dict
+
+    try:
+        rows = json.loads(text)
+    except ValueError as exc:
+        raise MeasurementModelError(f"header {key}: not one line of JSON ({exc})") from None
+    try:
+        return protocol_from_dict({"readings": rows}, f"header {key}")[0]
+    except ProtocolError as exc:
+        raise MeasurementModelError(str(exc)) from None
+
+
 #: Header keys: key -> (field of :class:`MeasurementModel` or None for free text,
 #: parser of the value text into SI, one-line description).
 HEADER_KEYS: dict[str, tuple[str | None, Callable[[str, str], object], str]] = {
@@ -90,6 +109,11 @@ HEADER_KEYS: dict[str, tuple[str | None, Callable[[str, str], object], str]] = {
     "stroke_max_mm": ("stroke_max", _number_mm, "TCP stroke of the Max postures [mm]"),
     "stroke_min_mm": ("stroke_min", _number_mm, "TCP stroke of the Min postures [mm]"),
     "sigma_mm": ("sigma", _positive_mm, "std of one raw gauge reading's noise [mm], when known"),
+    "protocol": (
+        "protocol",
+        _protocol,
+        "the readings' protocol: JSON list of {name, leg, fraction, direction, tcp_mm} (orthoglide design)",
+    ),
     "source": (None, _text, "free text: where the readings come from"),
     "note": (None, _text, "free text"),
 }
@@ -106,6 +130,8 @@ class MeasurementModel:
         stroke_max: TCP stroke of the Max postures [m]; None: the geometry's ``rho_max``.
         stroke_min: TCP stroke of the Min postures [m]; None: the geometry's ``rho_min``.
         sigma: Std of one raw reading's noise [m] if known, else None.
+        protocol: A general protocol (:class:`~orthoglide_pin.study.protocol.Protocol`) the
+            readings follow instead of the paper's twelve; midline gauges only.
     """
 
     gauge_model: str = "midline"
@@ -114,8 +140,16 @@ class MeasurementModel:
     stroke_max: float | None = None
     stroke_min: float | None = None
     sigma: float | None = None
+    protocol: Any = None
 
     def __post_init__(self) -> None:
+        if self.protocol is not None:
+            if self.gauge_model != "midline":
+                raise MeasurementModelError("protocols are modelled with midline gauges only (no bar_surface)")
+            if self.gauge_fraction != 0.5 or self.stroke_max is not None or self.stroke_min is not None:
+                raise MeasurementModelError(
+                    "a protocol gives each reading's gauge position and posture: no gauge_fraction or strokes with it"
+                )
         if self.gauge_model not in GAUGE_MODELS:
             raise MeasurementModelError(f"unknown gauge model {self.gauge_model!r}; known: {', '.join(GAUGE_MODELS)}")
         if self.gauge_model == "bar_surface":
@@ -136,6 +170,13 @@ class MeasurementModel:
     def header(self, geometry: Geometry, source: str | None = None) -> dict[str, str]:
         """Header entries (file units) for readings taken on ``geometry``."""
         out = {"gauge_model": self.gauge_model}
+        if self.protocol is not None:
+            out["protocol"] = json.dumps(self.protocol.to_mm(), separators=(",", ":"))
+            if self.sigma is not None:
+                out["sigma_mm"] = f"{self.sigma * 1e3:.12g}"
+            if source:
+                out["source"] = " ".join(source.split())
+            return out
         if self.bar_radius is not None:
             out["bar_radius_mm"] = f"{self.bar_radius * 1e3:.12g}"
         out["gauge_fraction"] = f"{self.gauge_fraction:.12g}"
@@ -149,6 +190,8 @@ class MeasurementModel:
 
     def describe(self) -> str:
         """One line for the user, e.g. ``midline gauges at 0.5 of the leg``."""
+        if self.protocol is not None:
+            return f"a protocol of {len(self.protocol)} readings with {len(self.protocol.gauges)} midline gauges"
         if self.gauge_model == "bar_surface":
             text = f"gauge tips on the surface of bar 1 (radius {self.bar_radius * 1e3:g} mm) at its middle"
         else:
@@ -166,6 +209,7 @@ class MeasurementModel:
             "stroke_max_mm": None if self.stroke_max is None else self.stroke_max * 1e3,
             "stroke_min_mm": None if self.stroke_min is None else self.stroke_min * 1e3,
             "sigma_mm": None if self.sigma is None else self.sigma * 1e3,
+            "protocol": None if self.protocol is None else self.protocol.to_mm(),
         }
 
     # ---- the model --------------------------------------------------------------
@@ -182,6 +226,8 @@ class MeasurementModel:
         The twelve readings' Max/Min postures are the geometry's actuator limits
         (``paper_design``); readings recorded at other strokes cannot be fitted with it.
         """
+        if self.protocol is not None:  # commanded TCPs, not the geometry's limits
+            return
         smax, smin = self.strokes(geometry)
         if abs(smax - geometry.rho_max) > 1e-12 or abs(smin - geometry.rho_min) > 1e-12:
             raise MeasurementModelError(
@@ -191,11 +237,17 @@ class MeasurementModel:
             )
 
     def design(self, geometry: Geometry) -> ExperimentDesign:
-        """The experiment design of the twelve readings (for the noise covariance)."""
+        """The experiment design of the readings: the protocol's, else the paper's twelve."""
+        if self.protocol is not None:
+            return self.protocol.design
         return paper_design(geometry, self.gauge_fraction)
 
+    def names(self, geometry: Geometry) -> tuple[str, ...]:
+        """The readings' names, in the order of :meth:`readings`."""
+        return self.design(geometry).names
+
     def readings(self, geometry: Geometry, machine: Machine | None = None) -> np.ndarray:
-        """The twelve readings [m] this measurement gives on ``geometry``.
+        """The readings [m] this measurement gives on ``geometry`` (in :meth:`names` order).
 
         ``machine``: a machine to move to ``geometry`` (in place) and solve with, instead
         of building a model.
@@ -305,6 +357,10 @@ def resolve_measurement(
         raise MeasurementModelError(
             f"{source} was measured with {recorded.gauge_model} gauges (its header), but the command line says {gauge_model}: "
             "fitting readings with another gauge model than the one that made them is refused"
+        )
+    if recorded.protocol is not None and (gauge_fraction is not None or bar_radius is not None):
+        raise MeasurementModelError(
+            f"{source} follows a protocol (its header) that gives each reading's gauge fraction; drop --gauge-fraction / --bar-radius"
         )
     for what, flag, header, unit in (
         ("bar radius", bar_radius, recorded.bar_radius, 1e3),

@@ -39,8 +39,8 @@ class MeasurementError(OrthoglideError, ValueError):
     """A readings file is malformed (names, header, values)."""
 
 
-def parse_readings(text: str, source: str = "readings") -> np.ndarray:
-    """Twelve readings [m] in READINGS order from CSV text (values in mm)."""
+def parse_readings(text: str, source: str = "readings", names: tuple[str, ...] = READINGS) -> np.ndarray:
+    """Readings [m] in ``names`` order (default: the twelve of the paper) from CSV text (mm)."""
     lines = [line for line in text.splitlines() if line.strip() and not line.lstrip().startswith("#")]
     if not lines:
         raise MeasurementError(f"{source}: empty file")
@@ -53,8 +53,8 @@ def parse_readings(text: str, source: str = "readings") -> np.ndarray:
         if len(row) != 2:
             raise MeasurementError(f"{source}: data line {number}: expected 2 fields, got {len(row)}")
         name, text_value = row[0].strip(), row[1].strip()
-        if name not in READINGS:
-            raise MeasurementError(f"{source}: unknown reading {name!r}; known: {' '.join(READINGS)}")
+        if name not in names:
+            raise MeasurementError(f"{source}: unknown reading {name!r}; known: {_listing(names)}")
         if name in values:
             raise MeasurementError(f"{source}: reading {name!r} appears twice")
         try:
@@ -64,10 +64,15 @@ def parse_readings(text: str, source: str = "readings") -> np.ndarray:
         if not math.isfinite(value):
             raise MeasurementError(f"{source}: reading {name!r} is {text_value} (not finite)")
         values[name] = value
-    missing = [n for n in READINGS if n not in values]
+    missing = [n for n in names if n not in values]
     if missing:
-        raise MeasurementError(f"{source}: missing reading(s) {' '.join(missing)}")
-    return np.array([values[n] for n in READINGS]) * 1e-3
+        raise MeasurementError(f"{source}: missing reading(s) {_listing(missing)}")
+    return np.array([values[n] for n in names]) * 1e-3
+
+
+def _listing(names) -> str:
+    names = list(names)
+    return " ".join(names) if len(names) <= 24 else " ".join(names[:24]) + f" ... ({len(names)} in all)"
 
 
 def read_readings(path: str | Path) -> np.ndarray:
@@ -114,7 +119,8 @@ def header_lines(text: str) -> list[str]:
 def parse_readings_file(text: str, source: str = "readings") -> ReadingsFile:
     """Readings and measurement header from CSV text (see the module docstring)."""
     measurement, header = parse_header(header_lines(text), source)
-    return ReadingsFile(parse_readings(text, source), measurement, header)
+    names = measurement.protocol.names if measurement is not None and measurement.protocol is not None else READINGS
+    return ReadingsFile(parse_readings(text, source, names), measurement, header)
 
 
 def read_readings_file(path: str | Path) -> ReadingsFile:
@@ -123,8 +129,10 @@ def read_readings_file(path: str | Path) -> ReadingsFile:
     return parse_readings_file(_read_text(path), str(path))
 
 
-def format_readings(readings_m: np.ndarray, comment: str | None = None, header: dict[str, str] | None = None) -> str:
-    """CSV text of twelve readings given in metres (written in mm).
+def format_readings(
+    readings_m: np.ndarray, comment: str | None = None, header: dict[str, str] | None = None, names: tuple[str, ...] = READINGS
+) -> str:
+    """CSV text of readings given in metres (written in mm), named ``names`` (default: the paper's twelve).
 
     ``header`` entries are written first as ``# key: value`` lines, then ``comment``.
     """
@@ -135,17 +143,24 @@ def format_readings(readings_m: np.ndarray, comment: str | None = None, header: 
         for line in comment.splitlines():
             out.write(f"# {line}\n")
     out.write(",".join(HEADER) + "\n")
-    for name, value in zip(READINGS, np.asarray(readings_m)):
+    if len(names) != len(readings_m):
+        raise MeasurementError(f"{len(readings_m)} readings for {len(names)} names")
+    for name, value in zip(names, np.asarray(readings_m)):
         out.write(f"{name},{float(value) * 1e3!r}\n")  # every digit: a round trip loses nothing
     return out.getvalue()
 
 
 def write_readings(
-    path: str | Path, readings_m: np.ndarray, comment: str | None = None, force: bool = False, header: dict[str, str] | None = None
+    path: str | Path,
+    readings_m: np.ndarray,
+    comment: str | None = None,
+    force: bool = False,
+    header: dict[str, str] | None = None,
+    names: tuple[str, ...] = READINGS,
 ) -> None:
     """Write a readings CSV (with an optional measurement header); refuse to overwrite an
     existing file unless ``force``."""
     try:
-        write_text_atomically(path, format_readings(readings_m, comment, header), force=force)
+        write_text_atomically(path, format_readings(readings_m, comment, header, names), force=force)
     except OrthoglideError as exc:
         raise MeasurementError(str(exc)) from None

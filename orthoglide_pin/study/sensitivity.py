@@ -140,20 +140,27 @@ class ReadingSensitivity:
         out[self._map] = np.asarray(q)[self._regular_q]
         return out
 
+    def frame_jacobians(self, q: np.ndarray, C: np.ndarray, frames: tuple[str, ...]) -> list[tuple[np.ndarray, np.ndarray]]:
+        """Per frame: position [m] and its 3 x k derivative w.r.t. the parameters at a closed ``q``
+        (actuators held fixed, the passive joints following the closure)."""
+        # The generic implicit-function sensitivity; it leaves the frame placements at q.
+        S = frame_sensitivity(self.sens_evaluator, self.to_sensitivity_q(q), list(frames), C, free_v=self.passive)
+        data = self.sens_evaluator.data
+        out = []
+        for k, frame in enumerate(frames):
+            out.append((data.oMf[self.sens.frame_id(frame)].translation.copy(), S[k, :3]))
+        return out
+
     def midline_jacobians(self, q: np.ndarray, C: np.ndarray) -> dict[int, tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
         """Per leg axis: B, dB, C, dC (positions and their 3 x k derivatives) at a closed ``q``."""
-        frames = [f"{leg}_{end}" for leg in "xyz" for end in "BC"]
-        # The generic implicit-function sensitivity; it leaves the frame placements at q.
-        S = frame_sensitivity(self.sens_evaluator, self.to_sensitivity_q(q), frames, C, free_v=self.passive)
-        data = self.sens_evaluator.data
-        out = {}
-        for i in range(3):
-            ends = []
-            for k in (2 * i, 2 * i + 1):
-                ends.append(data.oMf[self.sens.frame_id(frames[k])].translation.copy())
-                ends.append(S[k, :3])
-            out[i] = tuple(ends)
-        return out
+        ends = self.frame_jacobians(q, C, tuple(f"{leg}_{end}" for leg in "xyz" for end in "BC"))
+        return {i: (*ends[2 * i], *ends[2 * i + 1]) for i in range(3)}
+
+    def tcp_jacobian(self, names: tuple[str, ...] | str, rho: np.ndarray) -> np.ndarray:
+        """d(TCP)/d(parameters) (3 x len(names), SI) at actuator values ``rho`` [m] held fixed."""
+        names = resolve_parameters(names)
+        q = self.solver.solve(np.asarray(rho, dtype=float)).q
+        return self.frame_jacobians(q, self.coefficients(names), ("tcp",))[0][1]
 
     def jacobian(self, names: tuple[str, ...] | str = SIX_PARAMETERS, design: ExperimentDesign | None = None) -> np.ndarray:
         """d(observations)/d(parameters): (observations x len(names)), SI (m/m, m/rad).

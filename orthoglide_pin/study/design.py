@@ -1,0 +1,488 @@
+"""Experiment design: choose the dial-gauge readings that calibrate best, among feasible ones.
+
+Candidates (:func:`candidate_readings`): postures on a grid of the actuator box (``grid``
+values per actuator between the limits, commanded as the nominal machine's TCP there) and the
+paper's six Max/Min postures; gauges at :data:`FRACTIONS` of each leg; both directions
+across each leg. Only readings that a gauge within :class:`~.feasibility.GaugeLimits` can take
+on the nominal machine are kept.
+
+Each candidate's row of the exact full-model reading Jacobian (mm per mm or per deg,
+:class:`~.sensitivity.ReadingSensitivity`, at the nominal geometry) gives, for a chosen set
+of readings, the covariance of the parameters that ``calibrate`` estimates (least squares,
+eq. 12 with the protocol's correlated noise ``sigma^2 (I + S)``, S = shared zero readings):
+
+.. math:: V = (J^T J)^{-1} J^T E J (J^T J)^{-1} .
+
+Criteria, all minimised:
+
+* ``params``: the largest std of the parameters, ``max_k sqrt(V_kk)``;
+* ``tcp``: the largest std of the TCP the identified parameters predict over the workspace
+  (the actuator-box grid of :data:`WORKSPACE_GRID` values per actuator),
+  ``max_w sqrt(trace(J_w V J_w^T))`` with ``J_w = dTCP/dtheta`` at fixed actuators;
+* ``d-optimal``: ``log det V`` (the volume of the confidence ellipsoid).
+
+Algorithm (deterministic for a seed): a greedy start (add the reading that most improves the
+criterion; while fewer readings than parameters, the regularised D-criterion
+``log det(J^T J + eps I)``), then Fedorov exchange: sweep over the chosen readings, replace
+each by the candidate that improves the criterion most, until a whole sweep improves nothing.
+The same exchange runs from ``restarts`` random starts drawn with ``seed``; the best wins.
+Every criterion value of a sweep is computed for all candidates at once (batched numpy).
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import time
+from typing import NamedTuple
+
+import numpy as np
+
+from ..errors import OrthoglideError
+from ..machine.geometry import SIX_PARAMETERS, Geometry, parameter_unit
+from ..machine.pss import PSSModel
+from .covariance import check_sigma
+from .feasibility import GaugeLimits, nominal_displacements, posture_problem
+from .identifiability import analyse, describe_direction, scale_to_boundary_units
+from .protocol import AXES, Protocol, ProtocolReading, reference_protocol
+from .sensitivity import ReadingSensitivity, resolve_parameters
+
+#: Gauge positions along the leg offered to the design (fractions of B -> C at Zero).
+FRACTIONS = (0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9)
+#: Actuator values per axis of the candidate posture grid.
+CANDIDATE_GRID = 9
+#: Actuator values per axis of the workspace grid of the ``tcp`` criterion.
+WORKSPACE_GRID = 5
+CRITERIA = ("params", "tcp", "d-optimal")
+TILTS = tuple(f"axis_tilt_{leg}_{c}" for leg in "xyz" for c in "ab")
+OFFSETS = tuple(f"axis_offset_{leg}_{c}" for leg in "xyz" for c in "ab")
+#: Relative smallest eigenvalue of J^T J below which a design counts as not identifying.
+SINGULAR = 1e-12
+_MAX_SWEEPS = 200
+
+
+class DesignError(OrthoglideError, ValueError):
+    """A design request that cannot be met (too few or too many readings, unidentifiable set)."""
+
+
+def expand_parameters(spec: str) -> tuple[str, ...]:
+    """Parameter names from ``+`` or ``,`` separated sets: ``six`` (or ``all``), ``rho``, ``L``,
+    ``tilts``, ``offsets``, ``extended`` or parameter names, e.g. ``six+tilts``."""
+    groups = {"six": SIX_PARAMETERS, "all": SIX_PARAMETERS, "tilts": TILTS, "offsets": OFFSETS}
+    names: list[str] = []
+    for token in (t.strip() for t in spec.replace("+", ",").split(",")):
+        if token:
+            names.extend(groups.get(token) or resolve_parameters(token))
+    return resolve_parameters(tuple(dict.fromkeys(names)) if names else spec)
+
+
+class CandidateSet(NamedTuple):
+    """Feasible readings with their Jacobian rows.
+
+    Attributes:
+        readings: The candidate readings.
+        jacobian: Reading Jacobian (n x k), mm per mm or per deg, at the nominal geometry.
+        gauges: Gauge index of each reading (equal when two readings share a gauge).
+        along_m: Nominal reading of each candidate [m].
+        across_m: Sideways slide of the bar under the tip [m].
+        postures: Postures tried (reachable ones), for the record.
+        considered: Readings tried before the feasibility filter.
+    """
+
+    readings: tuple[ProtocolReading, ...]
+    jacobian: np.ndarray
+    gauges: np.ndarray
+    along_m: np.ndarray
+    across_m: np.ndarray
+    postures: int
+    considered: int
+
+
+def candidate_postures(geometry: Geometry, grid: int = CANDIDATE_GRID) -> np.ndarray:
+    """Commanded TCPs [m] (n x 3): the actuator-box grid and the paper's Max/Min postures.
+
+    Unreachable or singular postures and the Zero posture are left out.
+    """
+    if not isinstance(grid, int) or grid < 2:
+        raise DesignError(f"the candidate grid needs at least 2 values per actuator, got {grid!r}")
+    nominal = PSSModel.from_geometry(geometry.nominal())
+    axis = geometry.L + np.linspace(geometry.rho_min, geometry.rho_max, grid)
+    tcps = []
+    for rho in itertools.product(axis, axis, axis):
+        try:
+            tcps.append(nominal.direct_kinematics(np.array(rho)))
+        except OrthoglideError:  # no assembly there: not a candidate
+            continue
+    for leg in range(3):
+        for stroke in (geometry.rho_max, geometry.rho_min):
+            p = np.zeros(3)
+            p[leg] = stroke
+            tcps.append(p)
+    out = [p for p in tcps if np.linalg.norm(p) > 1e-9 and posture_problem(nominal, p) is None]
+    return np.unique(np.round(np.array(out), 12), axis=0)
+
+
+def candidate_readings(
+    geometry: Geometry,
+    limits: GaugeLimits,
+    grid: int = CANDIDATE_GRID,
+    fractions: tuple[float, ...] = FRACTIONS,
+) -> tuple[list[ProtocolReading], np.ndarray, np.ndarray, int, int]:
+    """Feasible readings over the candidate postures, gauge fractions and directions.
+
+    Returns (readings, nominal readings [m], sideways slides [m], postures, readings tried).
+    """
+    tcps = candidate_postures(geometry, grid)
+    combos = [(leg, f, d) for leg in range(3) for f in fractions for d in range(3) if d != leg]
+    legs = np.repeat([c[0] for c in combos], len(tcps))
+    fracs = np.repeat([c[1] for c in combos], len(tcps))
+    dirs = np.repeat([c[2] for c in combos], len(tcps))
+    points = np.tile(tcps, (len(combos), 1))
+    d = nominal_displacements(geometry, legs, fracs, dirs, points)
+    ok = (np.abs(d.along) <= limits.gauge_range) & (np.abs(d.across) <= limits.contact_margin)
+    ok &= np.minimum(d.from_carriage, d.from_platform) >= limits.end_clearance
+    readings = [
+        ProtocolReading(f"c{k}", int(legs[k]), float(fracs[k]), int(dirs[k]), tuple(float(v) for v in points[k]))  # type: ignore[arg-type]
+        for k in np.flatnonzero(ok)
+    ]
+    return readings, d.along[ok], d.across[ok], len(tcps), len(legs)
+
+
+def build_candidates(
+    sensitivity: ReadingSensitivity,
+    names: tuple[str, ...],
+    limits: GaugeLimits,
+    grid: int = CANDIDATE_GRID,
+    fractions: tuple[float, ...] = FRACTIONS,
+    readings: tuple[ProtocolReading, ...] | None = None,
+) -> CandidateSet:
+    """Candidates with their exact Jacobian rows; ``readings`` replaces the generated set."""
+    geometry = sensitivity.geometry
+    if readings is None:
+        found, along, across, postures, considered = candidate_readings(geometry, limits, grid, fractions)
+    else:
+        found = list(readings)
+        d = nominal_displacements(
+            geometry, [r.leg for r in found], [r.fraction for r in found], [r.direction for r in found], [r.tcp for r in found]
+        )
+        along, across, postures, considered = d.along, d.across, len({r.tcp for r in found}), len(found)
+    if not found:
+        raise DesignError(f"no feasible reading under the constraints {limits.to_mm()} (mm)")
+    design = Protocol(tuple(found)).design
+    J = scale_to_boundary_units(sensitivity.jacobian(names, design), names)
+    index: dict[tuple, int] = {}
+    gauges = np.array([index.setdefault(r.gauge, len(index)) for r in found])
+    return CandidateSet(tuple(found), J, gauges, np.asarray(along), np.asarray(across), postures, considered)
+
+
+def workspace_tcp_jacobians(sensitivity: ReadingSensitivity, names: tuple[str, ...], grid: int = WORKSPACE_GRID) -> np.ndarray:
+    """dTCP/dtheta (w x 3 x k), mm per mm or per deg, on the actuator-box grid of the nominal machine."""
+    geometry = sensitivity.geometry
+    axis = geometry.L + np.linspace(geometry.rho_min, geometry.rho_max, grid)
+    out = [scale_to_boundary_units(sensitivity.tcp_jacobian(names, np.array(rho)), names) for rho in itertools.product(axis, axis, axis)]
+    return np.array(out)
+
+
+class Criterion:
+    """Batched evaluation of a design criterion (smaller is better; inf: not identifying).
+
+    Args:
+        kind: ``params``, ``tcp`` or ``d-optimal``.
+        sigma_mm: Gauge noise std [mm].
+        tcp_jacobians: (w x 3 x k) TCP Jacobians of the workspace (for ``tcp``).
+    """
+
+    def __init__(self, kind: str, sigma_mm: float, tcp_jacobians: np.ndarray | None = None) -> None:
+        if kind not in CRITERIA:
+            raise DesignError(f"unknown criterion {kind!r}; known: {', '.join(CRITERIA)}")
+        self.kind = kind
+        self.sigma = sigma_mm
+        self.tcp_metric = None if tcp_jacobians is None else np.einsum("wai,waj->wij", tcp_jacobians, tcp_jacobians)
+
+    def covariances(self, J: np.ndarray, gauges: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Least-squares covariances (b x k x k) of designs J (b x n x k) and which are regular (b,)."""
+        A = np.einsum("bni,bnj->bij", J, J)
+        eig = np.linalg.eigvalsh(A)
+        regular = eig[:, 0] > SINGULAR * np.maximum(eig[:, -1], 1e-300)
+        A[~regular] += np.eye(A.shape[-1])  # placeholder: keeps solve defined, result discarded
+        P = np.linalg.solve(A, np.transpose(J, (0, 2, 1)))  # b x k x n
+        shared = (gauges[:, :, None] == gauges[:, None, :]).astype(float)
+        E = self.sigma**2 * (np.eye(J.shape[1]) + shared)
+        return P @ E @ np.transpose(P, (0, 2, 1)), regular
+
+    def __call__(self, J: np.ndarray, gauges: np.ndarray) -> np.ndarray:
+        return self.value_of(*self.covariances(J, gauges))
+
+    def value_of(self, V: np.ndarray, regular: np.ndarray) -> np.ndarray:
+        """The criterion of covariances V (b x k x k); inf where not ``regular``."""
+        if self.kind == "params":
+            value = np.sqrt(np.max(np.diagonal(V, axis1=1, axis2=2), axis=1))
+        elif self.kind == "tcp":
+            value = np.sqrt(np.max(np.einsum("bij,wij->bw", V, self.tcp_metric), axis=1))
+        else:
+            sign, logdet = np.linalg.slogdet(V)
+            value = np.where(sign > 0, logdet, np.inf)
+        return np.where(regular, value, np.inf)
+
+
+class Search(NamedTuple):
+    """A finished exchange: chosen candidate indices, criterion value, sweeps, swaps."""
+
+    chosen: tuple[int, ...]
+    value: float
+    sweeps: int
+    swaps: int
+
+
+def _regularised_d(J: np.ndarray, eps: float) -> np.ndarray:
+    A = np.einsum("bni,bnj->bij", J, J) + eps * np.eye(J.shape[-1])
+    return -np.linalg.slogdet(A)[1]
+
+
+def greedy(candidates: CandidateSet, n: int, criterion: Criterion) -> list[int]:
+    """Add readings one at a time, each the best for the criterion given those before."""
+    J, g = candidates.jacobian, candidates.gauges
+    k = J.shape[1]
+    eps = 1e-8 * float(np.max(np.sum(J * J, axis=0)))
+    chosen: list[int] = []
+    for _ in range(n):
+        rest = np.setdiff1d(np.arange(len(J)), chosen)
+        Js = np.concatenate([np.broadcast_to(J[chosen], (len(rest), len(chosen), k)), J[rest][:, None, :]], axis=1)
+        gs = np.concatenate([np.broadcast_to(g[chosen], (len(rest), len(chosen))), g[rest][:, None]], axis=1)
+        values = criterion(Js, gs) if len(chosen) + 1 >= k else np.full(len(rest), np.inf)
+        if not np.isfinite(values).any():
+            values = _regularised_d(Js, eps)
+        chosen.append(int(rest[int(np.argmin(values))]))
+    return chosen
+
+
+def swap_values(candidates: CandidateSet, chosen: list[int], position: int, criterion: Criterion) -> np.ndarray:
+    """Criterion of the design ``chosen`` with reading ``position`` replaced by each candidate.
+
+    With ``A = J^T J`` and the shared zeros, ``J^T E J = sigma^2 (A + sum_g s_g s_g^T)`` (``s_g``
+    the sum of the rows of gauge g), so ``V = sigma^2 (G + G B G)``, ``G = A^-1``,
+    ``B = sum_g s_g s_g^T``. Removing row k and adding candidate c changes A by rank one
+    (Sherman-Morrison from ``(A - j_k j_k^T)^-1``) and B by ``c s^T + s c^T + c c^T`` (``s``
+    the sum of the other rows of c's gauge). When the design without row k does not identify
+    the parameters, the direct batched formula is used instead.
+    """
+    J, g = candidates.jacobian, candidates.gauges
+    rest = [k for j, k in enumerate(chosen) if j != position]
+    Jr, gr = J[rest], g[rest]
+    A = Jr.T @ Jr
+    eig = np.linalg.eigvalsh(A)
+    if eig[0] <= 1e3 * SINGULAR * max(eig[-1], 1e-300):
+        Js = np.repeat(J[chosen][None], len(J), axis=0)
+        Js[:, position] = J
+        gs = np.repeat(g[chosen][None], len(J), axis=0)
+        gs[:, position] = g
+        return criterion(Js, gs)
+    H = np.linalg.inv(A)
+    sums = {gauge: Jr[gr == gauge].sum(axis=0) for gauge in np.unique(gr)}
+    B = sum((np.outer(v, v) for v in sums.values()), np.zeros_like(A))
+    S = np.zeros_like(J)
+    for gauge, v in sums.items():
+        S[g == gauge] = v
+    u = J @ H  # H c for every candidate (H is symmetric)
+    denominator = 1.0 + np.einsum("mi,mi->m", J, u)
+    G = H[None] - np.einsum("mi,mj->mij", u, u) / denominator[:, None, None]
+    Gc = u / denominator[:, None]
+    Gs = np.einsum("mij,mj->mi", G, S)
+    V = G + G @ B @ G + np.einsum("mi,mj->mij", Gc, Gs) + np.einsum("mi,mj->mij", Gs, Gc) + np.einsum("mi,mj->mij", Gc, Gc)
+    return criterion.value_of(criterion.sigma**2 * V, np.ones(len(J), dtype=bool))
+
+
+def exchange(candidates: CandidateSet, start: list[int], criterion: Criterion) -> Search:
+    """Fedorov exchange from ``start`` until no single replacement improves the criterion."""
+    J, g = candidates.jacobian, candidates.gauges
+    chosen = list(start)
+    value = float(criterion(J[chosen][None], g[chosen][None])[0])
+    sweeps = swaps = 0
+    improved = True
+    while improved and sweeps < _MAX_SWEEPS:
+        improved, sweeps = False, sweeps + 1
+        for position in range(len(chosen)):
+            values = swap_values(candidates, chosen, position, criterion)
+            values[chosen] = np.inf  # no reading twice (the current one is `value`)
+            best = int(np.argmin(values))
+            if values[best] < value - 1e-12 * abs(value):
+                chosen[position], value, improved, swaps = best, float(values[best]), True, swaps + 1
+    return Search(tuple(chosen), value, sweeps, swaps)
+
+
+def optimise(candidates: CandidateSet, n: int, criterion: Criterion, seed: int = 0, restarts: int = 3) -> Search:
+    """Greedy start and ``restarts`` seeded random starts, each improved by exchange; the best."""
+    best = exchange(candidates, greedy(candidates, n, criterion), criterion)
+    rng = np.random.default_rng(seed)
+    for _ in range(restarts):
+        start = sorted(rng.choice(len(candidates.readings), size=n, replace=False).tolist())
+        result = exchange(candidates, start, criterion)
+        if result.value < best.value - 1e-12 * abs(best.value):
+            best = result
+    return best
+
+
+class Assessment(NamedTuple):
+    """How well a protocol calibrates (parameters in their boundary units: mm or deg).
+
+    Attributes:
+        parameters: Parameter names.
+        std: Std of each estimate (mm or deg); None where the protocol does not identify the set.
+        combinations: (combination text, std) along the covariance's principal directions, worst first.
+        tcp_std_max_mm: Largest TCP std over the workspace grid [mm].
+        tcp_std_rms_mm: Rms of the TCP std over the workspace grid [mm].
+        rank: Rank of the reading Jacobian.
+        unidentifiable: Combinations the protocol does not see at all (rank deficiency).
+    """
+
+    parameters: tuple[str, ...]
+    std: dict[str, float] | None
+    combinations: list[tuple[str, float]]
+    tcp_std_max_mm: float | None
+    tcp_std_rms_mm: float | None
+    rank: int
+    unidentifiable: list[str]
+
+    def to_json(self) -> dict:
+        std = self.std or {}
+        return {
+            "std_mm": {n: v for n, v in std.items() if parameter_unit(n) == "mm"},
+            "std_deg": {n: v for n, v in std.items() if parameter_unit(n) == "deg"},
+            "combinations": [{"combination": c, "std": s} for c, s in self.combinations],
+            "tcp_std_max_mm": self.tcp_std_max_mm,
+            "tcp_std_rms_mm": self.tcp_std_rms_mm,
+            "rank": self.rank,
+            "unidentifiable": self.unidentifiable,
+        }
+
+
+def assess(jacobian: np.ndarray, gauges: np.ndarray, names: tuple[str, ...], sigma_mm: float, tcp_jacobians: np.ndarray) -> Assessment:
+    """Std of the parameters, principal combinations and TCP std of one design (boundary units)."""
+    info = analyse(jacobian, names)
+    if not info.identifiable:
+        return Assessment(names, None, [], None, None, info.rank, [describe_direction(v, names) for v in info.unidentifiable_directions])
+    V = Criterion("params", sigma_mm).covariances(jacobian[None], np.asarray(gauges)[None])[0][0]
+    values, vectors = np.linalg.eigh(V)
+    combos = [(describe_direction(vectors[:, k], names), float(math.sqrt(max(values[k], 0.0)))) for k in np.argsort(values)[::-1]]
+    tcp = np.sqrt(np.einsum("wai,ij,waj->w", tcp_jacobians, V, tcp_jacobians))
+    std = dict(zip(names, np.sqrt(np.diag(V)).tolist()))
+    return Assessment(names, std, combos, float(tcp.max()), float(np.sqrt(np.mean(tcp**2))), info.rank, [])
+
+
+class DesignResult(NamedTuple):
+    """A designed protocol and the evidence that it is good and feasible.
+
+    Attributes:
+        protocol: The chosen readings, grouped by gauge.
+        criterion: The criterion minimised; ``value`` its value (mm, or log det for d-optimal).
+        assessment: Std of parameters, combinations, TCP std of the design.
+        reference: The same figures for the paper's protocol (None if not feasible here).
+        along_mm: Nominal reading of each chosen reading [mm] (gauge travel used).
+        across_mm: Sideways slide of the bar under the tip [mm].
+        candidates: Feasible candidates; ``postures``/``considered``: postures and readings tried.
+        search: The exchange that won (sweeps, swaps).
+        seconds: Wall time of the whole design [s].
+    """
+
+    protocol: Protocol
+    criterion: str
+    value: float
+    assessment: Assessment
+    reference: Assessment | None
+    along_mm: list[float]
+    across_mm: list[float]
+    candidates: int
+    postures: int
+    considered: int
+    search: Search
+    seconds: float
+
+
+def design_protocol(
+    geometry: Geometry,
+    n_readings: int,
+    names: tuple[str, ...] = SIX_PARAMETERS,
+    criterion: str = "params",
+    limits: GaugeLimits | None = None,
+    sigma_mm: float = 0.01,
+    seed: int = 0,
+    restarts: int = 3,
+    grid: int = CANDIDATE_GRID,
+    fractions: tuple[float, ...] = FRACTIONS,
+    readings: tuple[ProtocolReading, ...] | None = None,
+    sensitivity: ReadingSensitivity | None = None,
+) -> DesignResult:
+    """Choose ``n_readings`` feasible readings minimising ``criterion`` (see the module docstring).
+
+    Args:
+        geometry: Its nominal machine defines feasibility and the Jacobians.
+        n_readings: Readings to choose (at least the number of parameters).
+        names: Parameters to identify.
+        criterion: ``params``, ``tcp`` or ``d-optimal``.
+        limits: Gauge travel, contact margin, end clearance (defaults: 5, 3, 20 mm).
+        sigma_mm: Gauge noise std [mm].
+        seed, restarts: Random starts of the exchange (deterministic for a seed).
+        grid, fractions: The candidate set (ignored when ``readings`` is given).
+        readings: An explicit candidate set instead of the generated one.
+        sensitivity: A :class:`ReadingSensitivity` of the nominal geometry to reuse.
+
+    Raises:
+        DesignError: ``n_readings`` below the number of parameters or above the candidates; a
+            parameter set that no feasible protocol identifies (the combination is named).
+    """
+    started = time.perf_counter()
+    check_sigma(sigma_mm)
+    limits = limits or GaugeLimits()
+    names = resolve_parameters(names)
+    if criterion not in CRITERIA:
+        raise DesignError(f"unknown criterion {criterion!r}; known: {', '.join(CRITERIA)}")
+    if isinstance(n_readings, bool) or not isinstance(n_readings, int) or n_readings < len(names):
+        raise DesignError(f"{n_readings!r} readings cannot identify {len(names)} parameters: ask for at least {len(names)}")
+    nominal = geometry.nominal()
+    sensitivity = sensitivity or ReadingSensitivity(nominal)
+    candidates = build_candidates(sensitivity, names, limits, grid, fractions, readings)
+    if n_readings > len(candidates.readings):
+        raise DesignError(
+            f"{n_readings} readings asked for, but only {len(candidates.readings)} feasible candidates exist under the constraints"
+        )
+    info = analyse(candidates.jacobian, names)
+    if not info.identifiable:
+        combos = "; ".join(describe_direction(v, names) for v in info.unidentifiable_directions)
+        raise DesignError(f"no feasible protocol identifies {{{', '.join(names)}}}: every candidate reading is blind to {combos}")
+    tcp_jacobians = workspace_tcp_jacobians(sensitivity, names)
+    search = optimise(candidates, n_readings, Criterion(criterion, sigma_mm, tcp_jacobians), seed, restarts)
+    order = sorted(search.chosen, key=lambda k: (candidates.gauges[k], candidates.readings[k].tcp))
+    protocol = Protocol(tuple(_named(candidates.readings[k], j) for j, k in enumerate(order, start=1)))
+    assessment = assess(candidates.jacobian[order], candidates.gauges[order], names, sigma_mm, tcp_jacobians)
+    return DesignResult(
+        protocol,
+        criterion,
+        search.value,
+        assessment,
+        assess_protocol(sensitivity, reference_protocol(nominal), names, sigma_mm, tcp_jacobians),
+        [float(candidates.along_m[k] * 1e3) for k in order],
+        [float(candidates.across_m[k] * 1e3) for k in order],
+        len(candidates.readings),
+        candidates.postures,
+        candidates.considered,
+        search,
+        time.perf_counter() - started,
+    )
+
+
+def assess_protocol(
+    sensitivity: ReadingSensitivity, protocol: Protocol, names: tuple[str, ...], sigma_mm: float, tcp_jacobians: np.ndarray | None = None
+) -> Assessment:
+    """Std of the parameters, combinations and TCP std of a given protocol."""
+    names = resolve_parameters(names)
+    if tcp_jacobians is None:
+        tcp_jacobians = workspace_tcp_jacobians(sensitivity, names)
+    J = scale_to_boundary_units(sensitivity.jacobian(names, protocol.design), names)
+    index: dict[tuple, int] = {}
+    gauges = np.array([index.setdefault(r.gauge, len(index)) for r in protocol.readings])
+    return assess(J, gauges, names, sigma_mm, tcp_jacobians)
+
+
+def _named(reading: ProtocolReading, index: int) -> ProtocolReading:
+    name = f"{AXES[reading.direction]}{AXES[reading.leg]}{reading.fraction:g}_{index}"
+    return reading._replace(name=name)
