@@ -29,6 +29,7 @@ def test_quick_report_writes_every_file(tmp_path, capsys):
     assert data["six_parameters"]["max_tcp_difference_mm"] < 1e-9
     assert data["identifiability"]["all (six)"]["rank"] == 6
     assert len(data["beyond_assumptions"]) == 24 * 3
+    assert all(s["geometry"] for s in data["sections"]), [s["name"] for s in data["sections"] if not s["geometry"]]
     md = (out / "report.md").read_text()
     for section in (
         "1. Geometry",

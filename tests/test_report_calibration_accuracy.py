@@ -37,4 +37,23 @@ def test_calibration_accuracy_section(tmp_path):
     # noise-free, the twelve parameters recover the machine; the six do not absorb the tilts
     assert maps["six + actuator tilts (noise-free)"]["max_mm"] < 1e-6
     assert 0.1 < maps["six parameters (noise-free)"]["max_mm"] < nominal["max_mm"]
-    assert "not the report's geometry" in result.markdown
+    assert "not the report's geometry" in result.geometry
+
+
+def test_every_section_says_which_geometry_it_uses(tmp_path):
+    """Item 7 of issue 12: each section of the report states the geometry of its numbers,
+    and the paper-figures section says it is the prototype's whatever the report's geometry."""
+    from orthoglide_pin.report.report import SECTIONS, report_markdown
+    from orthoglide_pin.report.section import Section
+
+    custom = PROTOTYPE.replace(drho=(1e-4, 0.0, 0.0))
+    context = ReportContext(custom, 0.01, tmp_path, geometry_source="custom.yaml")
+    names = ("geometry", "precision", "paper_figures")
+    done = [(f.__module__, f(context, QUICK)) for f in SECTIONS if f.__module__.rsplit(".", 1)[-1] in names]
+    assert len(done) == len(names)
+    for name, section in done:
+        assert isinstance(section, Section) and section.geometry, name
+    by_name = {name.rsplit(".", 1)[-1]: s for name, s in done}
+    assert "custom.yaml" in by_name["geometry"].geometry and "custom.yaml" in by_name["precision"].geometry
+    assert "prototype" in by_name["paper_figures"].geometry and "whatever the report's geometry" in by_name["paper_figures"].geometry
+    assert report_markdown(context, done).count("Geometry of this section:") == len(names)

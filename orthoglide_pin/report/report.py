@@ -126,7 +126,9 @@ def report_data(context: ReportContext, done: list[tuple[str, Section]]) -> dict
         if clash:
             raise ValueError(f"report section {name} writes report.json keys already taken: {', '.join(clash)}")
         data.update(section.data)
-    data["sections"] = [{"name": name, "title": s.title, "seconds": s.seconds, "figures": list(s.figures)} for name, s in done]
+    data["sections"] = [
+        {"name": name, "title": s.title, "geometry": s.geometry, "seconds": s.seconds, "figures": list(s.figures)} for name, s in done
+    ]
     return data
 
 
@@ -139,7 +141,10 @@ def report_markdown(context: ReportContext, done: list[tuple[str, Section]]) -> 
     )
     parts = [f"# {TITLE}", intro]
     for k, (_, section) in enumerate(done, start=1):
-        parts += [f"## {k}. {section.title}", section.markdown]
+        parts.append(f"## {k}. {section.title}")
+        if section.geometry:
+            parts.append(md.text(f"Geometry of this section: {section.geometry}."))
+        parts.append(section.markdown)
     return md.join(*parts)
 
 

@@ -26,6 +26,11 @@ class Section(NamedTuple):
         figures: File names of the figures the section wrote into ``context.folder``.
         seconds: Wall-clock time of the section [s]; filled in by the report, which times
             every section (a section leaves the default).
+        geometry: Which geometry the section's numbers are computed for, one sentence
+            (e.g. "the report's geometry (machine.yaml)", "the paper's prototype, whatever
+            the report's geometry"); the report prints it under the heading and writes it
+            into ``report.json``. Build it with :func:`report_geometry` where it is the
+            report's geometry.
     """
 
     title: str
@@ -33,6 +38,7 @@ class Section(NamedTuple):
     data: dict[str, Any]
     figures: tuple[str, ...] = ()
     seconds: float = 0.0
+    geometry: str = ""
 
 
 @dataclass(frozen=True)
@@ -65,3 +71,8 @@ class ReportContext:
         """A second machine, built on first use, that sections move to the other geometries
         they study (``set_geometry``, in place): one Pinocchio model for all of them."""
         return Machine(self.geometry)
+
+
+def report_geometry(context: ReportContext, detail: str = "") -> str:
+    """``"the report's geometry (<source>)"`` plus an optional detail, for :attr:`Section.geometry`."""
+    return f"the report's geometry ({context.geometry_source}){detail}"

@@ -34,7 +34,7 @@ def section(context: ReportContext, settings: ReportSettings) -> Section:
     inside = len(study.maps["nominal"].targets)
     text = md.join(
         md.text(
-            "Geometry of this section: not the report's geometry but a simulated true machine with the report geometry's "
+            "The true machine has the report geometry's "
             f"nominal dimensions and the built-in example's errors: drho = {list(EXAMPLE_DRHO_MM)} mm, dL = {list(EXAMPLE_DL_MM)} mm "
             f"and actuator axis tilts {[list(p) for p in EXAMPLE_TILTS_DEG]} deg (per leg, a and b). Its twelve readings are "
             f"simulated with the full model (noise-free, and with sigma = {context.sigma_mm:g} mm per raw reading, seed "
@@ -64,4 +64,5 @@ def section(context: ReportContext, settings: ReportSettings) -> Section:
             "maps": maps,
         }
     }
-    return Section("Accuracy before and after calibration (simulated example)", text, data, (figure,))
+    where = "not the report's geometry but the built-in example's simulated true machine, and its calibrations"
+    return Section("Accuracy before and after calibration (simulated example)", text, data, (figure,), geometry=where)

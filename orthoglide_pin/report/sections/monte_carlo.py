@@ -13,7 +13,7 @@ from ...study.covariance import least_squares_covariance, sample_reading_noise
 from ...study.sensitivity import analytic_jacobian
 from .. import markdown as md
 from .. import plots
-from ..section import ReportContext, Section
+from ..section import ReportContext, Section, report_geometry
 from ..settings import ReportSettings
 
 #: The six estimates and the three well-determined differences drho_i - dL_i.
@@ -77,4 +77,5 @@ def section(context: ReportContext, settings: ReportSettings) -> Section:
         ),
         md.image(figure, "Monte Carlo estimate errors against the normal law of eq. (12)"),
     )
-    return Section("Monte Carlo check of the covariance", text, data, (figure,))
+    where = report_geometry(context, ": a random machine with six parameters in +-1 mm about its nominal dimensions (seeded)")
+    return Section("Monte Carlo check of the covariance", text, data, (figure,), geometry=where)

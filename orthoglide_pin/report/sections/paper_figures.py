@@ -62,4 +62,8 @@ def section(context: ReportContext, settings: ReportSettings) -> Section:
         "The full list is in the package's docs/paper-notes.md.",
     )
     data = {"paper": {"table1": t1, "table2_3": {str(k): v for k, v in t23.items()}, "section_3_4": s34}}
-    return Section("The paper's printed figures beside the computed ones", text, data)
+    where = (
+        "the paper's prototype (L = 310.25 mm, actuator limits -100/+60 mm), whatever the report's geometry: "
+        "the printed figures belong to it"
+    )
+    return Section("The paper's printed figures beside the computed ones", text, data, geometry=where)

@@ -11,7 +11,7 @@ from ...study.identification import identify_linear, identify_nonlinear
 from ...study.paper_data import DIFFERENCES, difference_matrix, experiment_differences, experiment_readings
 from ...study.sensitivity import analytic_jacobian, resolve_parameters
 from .. import markdown as md
-from ..section import ReportContext, Section
+from ..section import ReportContext, Section, report_geometry
 from ..settings import ReportSettings
 
 HEADER = ("data", "set", "method", "estimates [mm] (in set order)", "rms before [mm]", "rms after [mm]")
@@ -73,4 +73,5 @@ def section(context: ReportContext, settings: ReportSettings) -> Section:
         "eq. (11); nonlinear: least-squares fit of the full model.",
         md.table(HEADER, rows),
     )
-    return Section("Identification from the paper's measured data", text, {"paper_identification": records})
+    where = report_geometry(context, ": the paper's measured readings fitted from its nominal geometry (its L and actuator limits)")
+    return Section("Identification from the paper's measured data", text, {"paper_identification": records}, geometry=where)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import markdown as md
-from ..section import ReportContext, Section
+from ..section import ReportContext, Section, report_geometry
 from ..settings import ReportSettings
 
 HEADER = (
@@ -52,4 +52,5 @@ def section(context: ReportContext, settings: ReportSettings) -> Section:
         "Actuator values commanded by the nominal geometry (what the control software sends); loops solved with this geometry.",
         md.table(HEADER, rows),
     )
-    return Section("The seven postures: full model and PSS model", text, {"postures": records})
+    where = report_geometry(context, ", commanded with its nominal geometry's inverse kinematics")
+    return Section("The seven postures: full model and PSS model", text, {"postures": records}, geometry=where)

@@ -11,7 +11,7 @@ from ...study.covariance import least_squares_covariance
 from ...study.sensitivity import analytic_jacobian
 from .. import markdown as md
 from .. import plots
-from ..section import ReportContext, Section
+from ..section import ReportContext, Section, report_geometry
 from ..settings import ReportSettings
 
 #: Gauge noise values of the curves [mm].
@@ -37,4 +37,5 @@ def section(context: ReportContext, settings: ReportSettings) -> Section:
     plots.std_vs_sigma(SIGMAS_MM, curves, context.folder / figure)
     data = {"std_vs_sigma": {"sigma_mm": SIGMAS_MM.tolist(), **{k: v.tolist() for k, v in curves.items()}}}
     text = md.image(figure, "Standard deviation of the estimates (linear in sigma), eq. (12) with eq. (14)")
-    return Section("Precision of the estimates versus gauge noise", text, data, (figure,))
+    where = report_geometry(context, ": eq. (11), which depends only on its bar length L and actuator limits")
+    return Section("Precision of the estimates versus gauge noise", text, data, (figure,), geometry=where)

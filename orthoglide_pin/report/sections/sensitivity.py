@@ -11,7 +11,7 @@ from ...study.identifiability import analyse, describe_direction, scale_to_bound
 from ...study.sensitivity import analytic_jacobian, reading_sensitivity, resolve_parameters
 from .. import markdown as md
 from .. import plots
-from ..section import ReportContext, Section
+from ..section import ReportContext, Section, report_geometry
 from ..settings import ReportSettings
 
 #: The parameter sets compared: label -> a set name of ``resolve_parameters`` or the names.
@@ -108,4 +108,5 @@ def section(context: ReportContext, settings: ReportSettings) -> Section:
         },
         "identifiability": records,
     }
-    return Section("Sensitivity and identifiability", md.join(*blocks), data, ("sensitivity.png", "singular_values.png"))
+    figures = ("sensitivity.png", "singular_values.png")
+    return Section("Sensitivity and identifiability", md.join(*blocks), data, figures, geometry=report_geometry(context))

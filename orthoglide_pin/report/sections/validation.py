@@ -16,7 +16,7 @@ from ...machine.pss import PSSModel
 from ...study.comparison import beyond_assumptions, six_parameter_agreement
 from .. import markdown as md
 from .. import plots
-from ..section import ReportContext, Section
+from ..section import ReportContext, Section, report_geometry
 from ..settings import ReportSettings
 
 #: Error parameter of the second workspace map, and its value added [deg].
@@ -102,4 +102,9 @@ def section(context: ReportContext, settings: ReportSettings) -> Section:
         "beyond_assumptions": effect_records,
         "workspace_difference_mm": {k: {"max": float(np.nanmax(v)), "grid_mm": xs_mm.tolist()} for k, v in maps.items()},
     }
-    return Section("Model validation", text, data, (figure,))
+    where = report_geometry(
+        context,
+        f": its six parameters and {settings.samples} random six-parameter draws about its nominal dimensions, one error "
+        f"parameter at a time added to its six, and for the map also {MAP_TILT} + {MAP_TILT_DEG:g} deg",
+    )
+    return Section("Model validation", text, data, (figure,), geometry=where)

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from ..section import ReportContext, Section
+from ..section import ReportContext, Section, report_geometry
 from ..settings import ReportSettings
 
 PAGE = "postures.html"
@@ -18,4 +18,4 @@ def section(context: ReportContext, settings: ReportSettings) -> Section | None:
         build_scene(server.vis, context.geometry, animate=True)
         (context.folder / PAGE).write_text(static_page(server.vis), encoding="utf-8")
     text = f"[{PAGE}]({PAGE}): the mechanism animated through Zero -> XMax -> XMin -> Zero -> YMax -> ... (meshcat, no server needed)."
-    return Section("The postures in 3D", text, {}, (PAGE,))
+    return Section("The postures in 3D", text, {}, (PAGE,), geometry=report_geometry(context))
