@@ -51,9 +51,23 @@ def test_every_section_says_which_geometry_it_uses(tmp_path):
     names = ("geometry", "precision", "paper_figures")
     done = [(f.__module__, f(context, QUICK)) for f in SECTIONS if f.__module__.rsplit(".", 1)[-1] in names]
     assert len(done) == len(names)
-    for name, section in done:
-        assert isinstance(section, Section) and section.geometry, name
+    for name, result in done:
+        assert isinstance(result, Section) and result.geometry, name
     by_name = {name.rsplit(".", 1)[-1]: s for name, s in done}
     assert "custom.yaml" in by_name["geometry"].geometry and "custom.yaml" in by_name["precision"].geometry
     assert "prototype" in by_name["paper_figures"].geometry and "whatever the report's geometry" in by_name["paper_figures"].geometry
     assert report_markdown(context, done).count("Geometry of this section:") == len(names)
+
+
+def test_the_notes_the_report_cites_are_shipped(tmp_path):
+    """The package's copy of docs/paper-notes.md is the same text, and the paper-figures
+    section puts it into the report folder, where its link points."""
+    from importlib import resources
+    from pathlib import Path
+
+    from orthoglide_pin.report.sections import paper_figures
+
+    shipped = resources.files("orthoglide_pin").joinpath("data", "paper-notes.md").read_text(encoding="utf-8")
+    assert shipped == (Path(__file__).parents[1] / "docs" / "paper-notes.md").read_text(encoding="utf-8")
+    result = paper_figures.section(ReportContext(PROTOTYPE, 0.01, tmp_path), QUICK)
+    assert "(paper-notes.md)" in result.markdown and (tmp_path / "paper-notes.md").read_text(encoding="utf-8") == shipped

@@ -2,10 +2,16 @@
 
 from __future__ import annotations
 
+from importlib import resources
+
 from ...study.reproduction import section_3_4, table1, table2_and_3
 from .. import markdown as md
 from ..section import ReportContext, Section
 from ..settings import ReportSettings
+
+#: The notes on the reference, shipped as package data (``orthoglide_pin/data``; a test
+#: keeps them equal to ``docs/paper-notes.md``) and copied into the report folder.
+NOTES = "paper-notes.md"
 
 
 def rows(t1: dict, t23: dict, s34: dict) -> list[list[str]]:
@@ -59,11 +65,14 @@ def section(context: ReportContext, settings: ReportSettings) -> Section:
         "Table 2's expected-improvement columns are the fitted readings J theta (four entries carry a sign typo); "
         "the full-set estimates of "
         "Table 3 are ill-conditioned (the rounding of the readings to 0.01 mm allows 0.49 mm); Tables 1 and 2 disagree for experiment 3. "
-        "The full list is in the package's docs/paper-notes.md.",
+        "The full list: [paper-notes.md](paper-notes.md) (copied into this report folder from the installed package).",
+    )
+    (context.folder / NOTES).write_text(
+        resources.files("orthoglide_pin").joinpath("data", NOTES).read_text(encoding="utf-8"), encoding="utf-8"
     )
     data = {"paper": {"table1": t1, "table2_3": {str(k): v for k, v in t23.items()}, "section_3_4": s34}}
     where = (
         "the paper's prototype (L = 310.25 mm, actuator limits -100/+60 mm), whatever the report's geometry: "
         "the printed figures belong to it"
     )
-    return Section("The paper's printed figures beside the computed ones", text, data, geometry=where)
+    return Section("The paper's printed figures beside the computed ones", text, data, (NOTES,), geometry=where)

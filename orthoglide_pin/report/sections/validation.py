@@ -100,7 +100,15 @@ def section(context: ReportContext, settings: ReportSettings) -> Section:
     data = {
         "six_parameters": s6,
         "beyond_assumptions": effect_records,
-        "workspace_difference_mm": {k: {"max": float(np.nanmax(v)), "grid_mm": xs_mm.tolist()} for k, v in maps.items()},
+        "workspace_difference_mm": {
+            k: {
+                "max": float(np.nanmax(v)),
+                "grid_mm": xs_mm.tolist(),
+                # every cell shown in the map, [y index][x index]; null outside the actuator limits
+                "values_mm": [[None if np.isnan(c) else float(c) for c in row] for row in v],
+            }
+            for k, v in maps.items()
+        },
     }
     where = report_geometry(
         context,
