@@ -32,12 +32,32 @@ def sensitivity_heatmap(J: np.ndarray, readings, parameters, units, path: Path) 
     return _save(fig, path)
 
 
+#: Markers and line styles that keep coinciding curves apart (each set also shifted sideways).
+_MARKERS = ("o", "s", "^", "D", "v", "P", "X")
+_LINES = ("-", "--", ":", "-.")
+#: Singular values below this fraction of the largest count as zero (the numerical rank).
+ZERO_SINGULAR_VALUE = 1e-9
+
+
 def singular_values(sets: dict[str, np.ndarray], path: Path) -> Path:
+    """Singular values per parameter set; zero ones (rank deficiency) are not plotted as
+    numbers but counted in the legend and marked with a cross at the bottom of the axis.
+    Sets whose values coincide (rho and L) are shifted sideways and drawn with their own
+    marker, so that every set is visible."""
     fig, ax = plt.subplots(figsize=(6.5, 4.0))
-    for name, s in sets.items():
-        s = np.asarray(s)
-        ax.semilogy(np.arange(1, s.size + 1), np.maximum(s, 1e-17), "o-", label=name)
-    ax.set_xlabel("index")
+    count = len(sets)
+    for k, (name, s) in enumerate(sets.items()):
+        s = np.asarray(s, dtype=float)
+        index = np.arange(1, s.size + 1) + 0.12 * (k - (count - 1) / 2)
+        nonzero = s > ZERO_SINGULAR_VALUE * (s.max() if s.size else 0.0)
+        zeros = int((~nonzero).sum())
+        label = name if not zeros else f"{name}: {zeros} zero (rank deficient, x at the bottom)"
+        line = ax.semilogy(index[nonzero], s[nonzero], marker=_MARKERS[k % len(_MARKERS)], linestyle=_LINES[k % len(_LINES)], label=label)[
+            0
+        ]
+        if zeros:
+            ax.plot(index[~nonzero], np.full(zeros, 0.0), "x", color=line.get_color(), clip_on=False, transform=ax.get_xaxis_transform())
+    ax.set_xlabel("index (sets shifted sideways so that coinciding values stay visible)")
     ax.set_ylabel("singular value [mm per mm or per deg]")
     ax.set_title("Singular values of the reading Jacobian per parameter set")
     ax.grid(True, which="both", alpha=0.3)
@@ -46,9 +66,13 @@ def singular_values(sets: dict[str, np.ndarray], path: Path) -> Path:
 
 
 def std_vs_sigma(sigmas_mm: np.ndarray, curves: dict[str, np.ndarray], path: Path) -> Path:
+    """Std of each estimate against sigma; curves that coincide (drho_x and dL_x differ by
+    0.2 %) get their own marker and line style so that both are visible."""
     fig, ax = plt.subplots(figsize=(6.5, 4.0))
-    for name, values in curves.items():
-        ax.loglog(sigmas_mm, values, label=name)
+    for k, (name, values) in enumerate(curves.items()):
+        ax.loglog(
+            sigmas_mm, values, marker=_MARKERS[k % len(_MARKERS)], linestyle=_LINES[k % len(_LINES)], markersize=7 - 2 * k, label=name
+        )
     ax.set_xlabel("gauge noise sigma [mm]")
     ax.set_ylabel("std of the estimate [mm]")
     ax.set_title("Estimate precision, eq. (12) with the correlated noise of eq. (14)")
@@ -59,15 +83,19 @@ def std_vs_sigma(sigmas_mm: np.ndarray, curves: dict[str, np.ndarray], path: Pat
 
 def workspace_difference(x_mm, y_mm, maps: dict[str, np.ndarray], path: Path) -> Path:
     """Full-vs-PSS TCP difference over the z = 0 slice of the workspace (log10 mm);
-    NaN (blank) where the actuators cannot reach."""
+    NaN (blank) where the actuators cannot reach. Differences below 1e-16 mm (exact zeros
+    included) are drawn at -16 and counted in the panel's title, not silently clipped;
+    each title gives the map's largest value, the number the colour bar tops out at."""
     fig, axes = plt.subplots(1, len(maps), figsize=(5.2 * len(maps), 4.2))
     axes = np.atleast_1d(axes)
     for ax, (title, values) in zip(axes, maps.items()):
+        floor = (values < 1e-16) & ~np.isnan(values)
         shown = np.where(np.isnan(values), np.nan, np.log10(np.maximum(values, 1e-16)))
         im = ax.pcolormesh(x_mm, y_mm, np.ma.masked_invalid(shown), shading="auto", cmap="viridis")
         ax.set_xlabel("TCP x [mm]")
         ax.set_ylabel("TCP y [mm]")
-        ax.set_title(title, fontsize=9)
+        floor_note = f"; {int(floor.sum())} cell(s) < 1e-16 mm drawn at -16" if floor.any() else ""
+        ax.set_title(f"{title}\nz = 0 slice, max {np.nanmax(values):.3g} mm{floor_note}", fontsize=9)
         ax.set_aspect("equal")
         fig.colorbar(im, ax=ax, label="log10 |TCP full - TCP PSS| [mm]")
     return _save(fig, path)
@@ -83,13 +111,14 @@ def monte_carlo_histograms(errors_mm: np.ndarray, predicted_std_mm: np.ndarray, 
             ax.axis("off")
             continue
         e = errors_mm[:, k]
-        ax.hist(e, bins=30, density=True, alpha=0.6, color="tab:blue", label="Monte Carlo")
+        ax.hist(e, bins=30, density=True, alpha=0.6, color="tab:blue", label=f"sample: {e.size} Monte Carlo fits")
         s = predicted_std_mm[k]
         x = np.linspace(-4 * s, 4 * s, 200)
-        ax.plot(x, np.exp(-0.5 * (x / s) ** 2) / (s * np.sqrt(2 * np.pi)), "r-", label="eq. (12)")
-        ax.set_title(f"{labels[k]}: std {e.std(ddof=1):.3g} vs {s:.3g} mm", fontsize=9)
+        ax.plot(x, np.exp(-0.5 * (x / s) ** 2) / (s * np.sqrt(2 * np.pi)), "r-", label="formula: normal law, eq. (12) std")
+        ax.set_title(f"{labels[k]}: sample std {e.std(ddof=1):.3g} mm, formula {s:.3g} mm", fontsize=9)
         ax.set_xlabel("estimate - truth [mm]")
         ax.locator_params(axis="x", nbins=5)
         ax.set_ylabel("density [1/mm]")
-    np.ravel(axes)[0].legend(fontsize=7)
+    for ax in np.ravel(axes)[:n]:
+        ax.legend(fontsize=6, loc="upper right")
     return _save(fig, path)
