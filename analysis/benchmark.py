@@ -11,7 +11,11 @@ measured in the same process. Nothing here is asserted by a test.
   same constraint residual with a finite-difference Jacobian, from the same start;
 * the PSS closed form (eq. 4), vectorised over all postures at once;
 * the implicit-function sensitivity of the twelve readings to all 30 geometric
-  parameters, against central finite differences of full closed-chain solves.
+  parameters, against central finite differences of full closed-chain solves;
+* the elastostatic closure (VJM model, Newton on the KKT system) of the same
+  over-constrained geometries (tilts and offsets), unloaded, against the rigid
+  least-squares closure of the same postures; and the Cartesian stiffness matrix of the
+  platform per posture.
 
 Usage: ``python -m analysis.benchmark [--geometries N] [--json]``
 """
@@ -32,6 +36,7 @@ import scipy  # noqa: E402
 import scipy.optimize  # noqa: E402
 
 from orthoglide_pin import PROTOTYPE, ClosureSolver, OrthoglideModel  # noqa: E402
+from orthoglide_pin.machine.elastostatics import ElastostaticModel  # noqa: E402
 from orthoglide_pin.machine.gauges import full_model_readings  # noqa: E402
 from orthoglide_pin.machine.geometry import PARAMETERS  # noqa: E402
 from orthoglide_pin.machine.postures import POSTURES, commanded_actuators  # noqa: E402
@@ -134,6 +139,35 @@ def time_pss(geometries, repeat: int) -> float:
     return len(models) * grid.shape[0] / best
 
 
+def time_elastostatic(cases, repeat: int) -> dict:
+    """Elastostatic closures per second (unloaded, PSS warm start) and stiffness matrices per posture.
+
+    The same geometries and postures as the rigid rows; every solve starts from the PSS
+    warm start with the springs at zero, as the rigid closure does.
+    """
+    models = [(ElastostaticModel(solver.omodel.geometry), rhos) for solver, rhos in cases]
+    best, iterations, n = float("inf"), 0, 0
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        iterations, n = 0, 0
+        results = []
+        for model, rhos in models:
+            for rho in rhos:
+                result = model.solve(rho)
+                iterations += result.equilibrium.iterations
+                n += 1
+                results.append((model, result))
+        best = min(best, time.perf_counter() - t0)
+    best_k = float("inf")
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        for model, result in results:
+            model.stiffness(result)
+        best_k = min(best_k, time.perf_counter() - t0)
+    energy = max(result.elastic_energy_J for _, result in results)
+    return {"rate": n / best, "iterations": iterations / n, "stiffness_ms": 1e3 * best_k / n, "max_energy_J": energy}
+
+
 def time_sensitivity(geometry, eps: float = 1e-6) -> dict:
     names = tuple(PARAMETERS)
     t0 = time.perf_counter()
@@ -162,6 +196,7 @@ def run(geometries: int = 20, repeat: int = 5, seed: int = 0, quiet: bool = True
     cold_err, diff_cold = time_generic(err, warm_start=False)
     pss_rate = time_pss([s.omodel.geometry for s, _ in six], repeat)
     sens = time_sensitivity(six[0][0].omodel.geometry)
+    elastic = time_elastostatic(err, repeat)
     rows = [
         {"what": "closure, six-parameter geometries (package)", "value": rate_six, "unit": "solves/s", "note": f"{it_six:.2f} iterations"},
         {
@@ -200,6 +235,19 @@ def run(geometries: int = 20, repeat: int = 5, seed: int = 0, quiet: bool = True
             "value": sens["fd_s"] * 1e3,
             "unit": "ms",
             "note": f"{sens['fd_s'] / sens['ift_s']:.0f}x slower; largest difference {sens['max_difference']:.1e}",
+        },
+        {
+            "what": "elastostatic closure, with tilts and offsets, unloaded (package, KKT Newton)",
+            "value": elastic["rate"],
+            "unit": "solves/s",
+            "note": f"{elastic['iterations']:.2f} iterations; {rate_err / elastic['rate']:.1f}x the time of the rigid "
+            f"least-squares closure of the same postures; preload energy up to {elastic['max_energy_J']:.1e} J",
+        },
+        {
+            "what": "Cartesian stiffness matrix of the platform (6x6, at an equilibrium)",
+            "value": elastic["stiffness_ms"],
+            "unit": "ms/posture",
+            "note": "one KKT solve with six right-hand sides",
         },
     ]
     result = {"machine": machine(), "geometries": geometries, "postures_per_geometry": len(POSTURES), "rows": rows}

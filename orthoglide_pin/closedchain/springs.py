@@ -30,13 +30,11 @@ SPRING_JOINTS = (
 
 def cantilever_compliance(
     length_m: float,
-    young_modulus_Pa: float,
-    shear_modulus_Pa: float,
-    area_m2: float,
-    second_moment_y_m4: float,
-    second_moment_z_m4: float,
-    torsion_constant_m4: float,
-    shear_coefficient: float,
+    axial_rigidity_N: float,
+    bending_rigidity_y_Nm2: float,
+    bending_rigidity_z_Nm2: float,
+    torsional_rigidity_Nm2: float,
+    shear_rigidity_N: float,
 ) -> np.ndarray:
     """Tip compliance (6x6) of a Timoshenko beam along +x, clamped at x = 0, loaded at x = L.
 
@@ -56,19 +54,27 @@ def cantilever_compliance(
 
     (units m/N, 1/N and rad/(N m)). The shear term changes only the deflections: the
     tip rotation of a Timoshenko cantilever is that of Euler-Bernoulli.
+
+    Args:
+        length_m: Beam length L [m].
+        axial_rigidity_N: EA [N].
+        bending_rigidity_y_Nm2: E I_y, bending about y (deflection along z) [N m^2].
+        bending_rigidity_z_Nm2: E I_z, bending about z (deflection along y) [N m^2].
+        torsional_rigidity_Nm2: G J [N m^2].
+        shear_rigidity_N: kappa G A [N].
     """
-    L, E, G = length_m, young_modulus_Pa, shear_modulus_Pa
-    Iy, Iz = second_moment_y_m4, second_moment_z_m4
-    shear = L / (shear_coefficient * G * area_m2)
+    L = length_m
+    EIy, EIz = bending_rigidity_y_Nm2, bending_rigidity_z_Nm2
+    shear = L / shear_rigidity_N
     C = np.zeros((6, 6))
-    C[0, 0] = L / (E * area_m2)
-    C[1, 1] = L**3 / (3.0 * E * Iz) + shear
-    C[2, 2] = L**3 / (3.0 * E * Iy) + shear
-    C[3, 3] = L / (G * torsion_constant_m4)
-    C[4, 4] = L / (E * Iy)
-    C[5, 5] = L / (E * Iz)
-    C[1, 5] = C[5, 1] = L**2 / (2.0 * E * Iz)
-    C[2, 4] = C[4, 2] = -(L**2) / (2.0 * E * Iy)
+    C[0, 0] = L / axial_rigidity_N
+    C[1, 1] = L**3 / (3.0 * EIz) + shear
+    C[2, 2] = L**3 / (3.0 * EIy) + shear
+    C[3, 3] = L / torsional_rigidity_Nm2
+    C[4, 4] = L / EIy
+    C[5, 5] = L / EIz
+    C[1, 5] = C[5, 1] = L**2 / (2.0 * EIz)
+    C[2, 4] = C[4, 2] = -(L**2) / (2.0 * EIy)
     return C
 
 

@@ -26,7 +26,7 @@ import pinocchio as pin
 from ..closedchain.elastostatics import NO_LOAD, ElastostaticSolver, Equilibrium, FrameLoad, Loads
 from ..errors import ElastostaticError
 from .geometry import LEGS, Geometry
-from .vjm import VJMModel, build_vjm, initial_guess
+from .vjm import UNIT_FACTORS, SpringFactors, VJMModel, build_vjm, initial_guess
 
 #: Standard gravity [m/s^2]; the default direction is -z of the world frame.
 STANDARD_GRAVITY = 9.80665
@@ -133,11 +133,14 @@ class ElastostaticModel:
         geometry: The geometry (its ``stiffness`` gives the springs).
         platform_on: Where the VJM tree hangs the platform (``x``, ``y``, ``z``, ``free``).
         parallelogram_cut: Where each parallelogram loop is cut (``pa4`` or ``pa2``).
+        factors: Factors on the springs (stiffness-ratio studies).
     """
 
-    def __init__(self, geometry: Geometry, platform_on: str = "x", parallelogram_cut: str = "pa4") -> None:
+    def __init__(
+        self, geometry: Geometry, platform_on: str = "x", parallelogram_cut: str = "pa4", factors: SpringFactors = UNIT_FACTORS
+    ) -> None:
         self.geometry = geometry
-        self.vjm: VJMModel = build_vjm(geometry, platform_on, parallelogram_cut)
+        self.vjm: VJMModel = build_vjm(geometry, platform_on, parallelogram_cut, factors)
         self.solver = ElastostaticSolver(self.vjm.chain, self.vjm.springs)
         self.model = self.vjm.chain.model
         self.data = self.model.createData()

@@ -51,6 +51,26 @@ PARALLELOGRAM_CUTS = ("pa4", "pa2")
 _FLIP = rot_z(math.pi)  # spring frame of a bar: x from the carriage-side end to the platform-side end
 
 
+class SpringFactors(NamedTuple):
+    """Factors on the springs that the stiffness model gives (stiffness-ratio studies; 1: unchanged).
+
+    Attributes:
+        bar_axial: On the bars' axial rigidity EA.
+        bar_bending: On the bars' bending rigidities E I (both planes).
+        bar_torsion: On the bars' torsional rigidity G J.
+        actuator: On the actuators' axial stiffness.
+    """
+
+    bar_axial: float = 1.0
+    bar_bending: float = 1.0
+    bar_torsion: float = 1.0
+    actuator: float = 1.0
+
+
+#: The springs as the stiffness model gives them.
+UNIT_FACTORS = SpringFactors()
+
+
 class VJMModel(NamedTuple):
     """The Orthoglide's VJM model.
 
@@ -74,8 +94,10 @@ class VJMModel(NamedTuple):
         return model.joints[model.getJointId(joint)].idx_v
 
 
-def build_vjm(geometry: Geometry, platform_on: str = "x", parallelogram_cut: str = "pa4") -> VJMModel:
-    """Build the VJM model of a geometry (springs from ``geometry.stiffness``).
+def build_vjm(
+    geometry: Geometry, platform_on: str = "x", parallelogram_cut: str = "pa4", factors: SpringFactors = UNIT_FACTORS
+) -> VJMModel:
+    """Build the VJM model of a geometry (springs from ``geometry.stiffness``, times ``factors``).
 
     Raises:
         GeometryError: an unknown cut choice.
@@ -97,37 +119,36 @@ def build_vjm(geometry: Geometry, platform_on: str = "x", parallelogram_cut: str
         "name_mot": [f"{leg}_actuator" for leg in LEGS],
     }
     chain = closed_chain_from_model(model, sidecar)
-    springs = _springs(model, geometry)
+    if not all(np.isfinite(f) and f > 0.0 for f in factors):
+        raise GeometryError(f"spring factors must be positive and finite, got {tuple(factors)}")
+    springs = _springs(model, geometry, factors)
     return VJMModel(geometry, chain, springs, platform_on, parallelogram_cut)
 
 
-def bar_stiffness(geometry: Geometry, length_m: float) -> np.ndarray:
+def bar_stiffness(geometry: Geometry, length_m: float, factors: SpringFactors = UNIT_FACTORS) -> np.ndarray:
     """6x6 stiffness of one bar's spring (inverse of its Timoshenko tip compliance) [SI]."""
     s = geometry.stiffness
-    m, sec = s.material, s.bar_section
+    E, G, sec = s.material.young_modulus_Pa, s.material.shear_modulus_Pa, s.bar_section
     C = cantilever_compliance(
         length_m,
-        m.young_modulus_Pa,
-        m.shear_modulus_Pa,
-        sec.area_m2,
-        sec.second_moment_y_m4,
-        sec.second_moment_z_m4,
-        sec.torsion_constant_m4,
-        sec.shear_coefficient(m.poisson_ratio),
+        E * sec.area_m2 * factors.bar_axial,
+        E * sec.second_moment_y_m4 * factors.bar_bending,
+        E * sec.second_moment_z_m4 * factors.bar_bending,
+        G * sec.torsion_constant_m4 * factors.bar_torsion,
+        sec.shear_coefficient(s.material.poisson_ratio) * G * sec.area_m2,
     )
     return np.linalg.inv(C)
 
 
-def _springs(model: pin.Model, g: Geometry) -> tuple[Spring, ...]:
+def _springs(model: pin.Model, g: Geometry, factors: SpringFactors) -> tuple[Spring, ...]:
     springs = []
+    k_actuator = np.array([[g.stiffness.actuator_stiffness_N_per_m * factors.actuator]])
     for i, leg in enumerate(LEGS):
         name = f"{leg}_actuator_spring"
-        springs.append(
-            Spring(name, np.array([model.joints[model.getJointId(name)].idx_v]), np.array([[g.stiffness.actuator_stiffness_N_per_m]]))
-        )
+        springs.append(Spring(name, np.array([model.joints[model.getJointId(name)].idx_v]), k_actuator))
         for k, length in zip((1, 2), g.bar_lengths(i)):
             name = f"{leg}_bar{k}_spring"
-            springs.append(Spring(name, spring_velocity_indices(model, name), bar_stiffness(g, length)))
+            springs.append(Spring(name, spring_velocity_indices(model, name), bar_stiffness(g, length, factors)))
     return tuple(springs)
 
 
