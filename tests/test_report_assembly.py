@@ -53,13 +53,14 @@ def context(tmp_path):
 def test_sections_are_numbered_in_order_timed_and_left_out_ones_skipped(context, capsys):
     done = build_sections(context, QUICK, (_first, _left_out, _second))
     assert [s.title for _, s in done] == ["First", "Second"]
-    assert all(s.seconds >= 0.0 for _, s in done)  # the report's own timing, not the section's -1
+    assert all(s.seconds >= 0.0 and s.cpu_seconds >= 0.0 for _, s in done)  # the report's own timing, not the section's -1
     text = report_markdown(context, done)
     assert "## 1. First\n\ntext one" in text and "## 2. Second\n\ntext two" in text
     data = report_data(context, done)
     assert data["first_mm"] == 1.0 and data["second_mm"] == 2.0 and data["sigma_mm"] == 0.01
     assert [s["title"] for s in data["sections"]] == ["First", "Second"]
     assert [s["seconds"] for s in data["sections"]] == [s.seconds for _, s in done]
+    assert [s["cpu_seconds"] for s in data["sections"]] == [s.cpu_seconds for _, s in done]
     err = capsys.readouterr().err
     assert "[1/4]" in err and "[3/4]" in err and "left out" in err
 
@@ -98,3 +99,9 @@ def test_a_geometry_file_name_shows_as_written(context):
     page = _parse(md.to_html(report_markdown(context, []), "T"))
     assert "Geometry: my_*file*.yaml <b>." in "".join(page.text)
     assert "b" not in [t for t, _ in page.tags]
+
+
+def test_the_context_builds_one_machine_for_all_sections(context):
+    assert "machine" not in vars(context)  # nothing built until a section asks
+    machine = context.machine
+    assert context.machine is machine and machine.geometry == context.geometry

@@ -100,17 +100,17 @@ def build_sections(context: ReportContext, settings: ReportSettings, sections=SE
     done = []
     for k, function in enumerate(sections, start=1):
         name = section_name(function)
-        start = time.perf_counter()
+        start, cpu_start = time.perf_counter(), time.process_time()
         try:
             print(f"[{k}/{len(sections) + 1}] {name} ...", file=stream, end="", flush=True)
             result = function(context, settings)
         except BaseException:
             print(" stopped", file=stream, flush=True)  # the error message gets a line of its own
             raise
-        seconds = time.perf_counter() - start
+        seconds, cpu_seconds = time.perf_counter() - start, time.process_time() - cpu_start
         print(f" {seconds:.1f} s" if result is not None else " left out by the settings", file=stream, flush=True)
         if result is not None:
-            done.append((name, result._replace(seconds=seconds)))
+            done.append((name, result._replace(seconds=seconds, cpu_seconds=cpu_seconds)))
     return done
 
 
@@ -127,7 +127,15 @@ def report_data(context: ReportContext, done: list[tuple[str, Section]]) -> dict
             raise ValueError(f"report section {name} writes report.json keys already taken: {', '.join(clash)}")
         data.update(section.data)
     data["sections"] = [
-        {"name": name, "title": s.title, "geometry": s.geometry, "seconds": s.seconds, "figures": list(s.figures)} for name, s in done
+        {
+            "name": name,
+            "title": s.title,
+            "geometry": s.geometry,
+            "seconds": s.seconds,
+            "cpu_seconds": s.cpu_seconds,
+            "figures": list(s.figures),
+        }
+        for name, s in done
     ]
     return data
 
@@ -149,6 +157,7 @@ def report_markdown(context: ReportContext, done: list[tuple[str, Section]]) -> 
 
 
 def _build(folder: Path, geometry: Geometry, sigma_mm: float, settings: ReportSettings, source: str, stream) -> None:
+    begin, cpu_begin = time.perf_counter(), time.process_time()
     context = ReportContext(geometry=geometry, sigma_mm=sigma_mm, folder=folder, geometry_source=source)
     done = build_sections(context, settings, stream=stream)
     start = time.perf_counter()
@@ -159,7 +168,8 @@ def _build(folder: Path, geometry: Geometry, sigma_mm: float, settings: ReportSe
     (folder / "report.md").write_text(text, encoding="utf-8")
     (folder / "report.html").write_text(md.to_html(text, TITLE), encoding="utf-8")
     print(
-        f"[{len(SECTIONS) + 1}/{len(SECTIONS) + 1}] report.md, report.html, report.json ... {time.perf_counter() - start:.1f} s",
+        f"[{len(SECTIONS) + 1}/{len(SECTIONS) + 1}] report.md, report.html, report.json ... {time.perf_counter() - start:.1f} s; "
+        f"report total {time.perf_counter() - begin:.1f} s ({time.process_time() - cpu_begin:.1f} s CPU in this process)",
         file=stream if stream is not None else sys.stderr,
         flush=True,
     )

@@ -31,6 +31,8 @@ class Section(NamedTuple):
             the report's geometry"); the report prints it under the heading and writes it
             into ``report.json``. Build it with :func:`report_geometry` where it is the
             report's geometry.
+        cpu_seconds: CPU time of the report's process during the section [s] (filled in
+            likewise; on a loaded machine it says more about the work than ``seconds``).
     """
 
     title: str
@@ -39,6 +41,7 @@ class Section(NamedTuple):
     figures: tuple[str, ...] = ()
     seconds: float = 0.0
     geometry: str = ""
+    cpu_seconds: float = 0.0
 
 
 @dataclass(frozen=True)
