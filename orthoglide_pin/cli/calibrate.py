@@ -232,9 +232,14 @@ def _print(report: dict, result, labels, unc) -> None:
         print("well-determined differences (correction, std):")
         for c in report["differences"]:
             print(f"  {c['name']:20} {c['value_mm']:+9.4f} mm {c['std_mm']:8.4f} mm")
-    print("directions the readings observe (SVD of the reading Jacobian, best first; value and std in mm or deg):")
+    short = len(names) > 6
+    print(
+        "directions the readings observe (SVD of the reading Jacobian, best first; value and std in mm or deg"
+        + ("; coefficients >= 0.1 shown, all in --json):" if short else "):")
+    )
     for c in unc.directions:
-        print(f"  s = {c.singular_value:<8.4g} {c.value:+9.4f} {c.std:8.4f}   {c.name}")
+        terms = " ".join(f"{v:+.3f} {n}" for v, n in zip(c.coefficients, names) if abs(v) >= (0.1 if short else 5e-4))
+        print(f"  s = {c.singular_value:<8.4g} {c.value:+9.4f} {c.std:8.4f}   {terms}")
     print(f"residual rms: {report['residual_rms_mm_before']:.4f} mm before, {report['residual_rms_mm_after']:.4f} mm after")
     print(f"{'reading':8} {'before [mm]':>12} {'after [mm]':>12}")
     for label, b, a in zip(labels, mm(result.residuals_before), mm(result.residuals_after)):
