@@ -368,9 +368,37 @@ def _stop(process: subprocess.Popen) -> None:
         process.stdout.close()
 
 
+#: What the colours of a scene mean: (CSS colour, text), drawn as the static page's legend.
+LEGEND = (
+    ("#d93333", "X leg: carriage and actuator axis"),
+    ("#33b34d", "Y leg: carriage and actuator axis"),
+    ("#3359d9", "Z leg: carriage and actuator axis"),
+    ("#59667f", "parallelogram bars"),
+    ("#e6b333", "platform"),
+    ("#ffd700", "TCP (sphere)"),
+    ("#444444", "dial gauge stems, tips (orange) where they touch the leg at Zero"),
+    ("#cc2222", "with --param: sensitivity arrow at the Max posture"),
+    ("#2244cc", "with --param: sensitivity arrow at the Min posture"),
+    ("#b3b3bf", "with --param: translucent ghost = the given geometry"),
+)
+
+
+def legend_html() -> str:
+    """The legend of :data:`LEGEND` as a fixed HTML box (top left of the page)."""
+    rows = "".join(
+        f'<div><span style="display:inline-block;width:12px;height:12px;background:{color};margin-right:6px"></span>{text}</div>'
+        for color, text in LEGEND
+    )
+    return (
+        '<div style="position:fixed;left:8px;top:8px;z-index:10;background:rgba(255,255,255,0.85);'
+        f'font:12px sans-serif;padding:4px 8px;border-radius:4px">{rows}</div>'
+    )
+
+
 def static_page(vis: meshcat.Visualizer, caption: str | None = None) -> str:
-    """Self-contained HTML of the scene (needs the live server to fetch it)."""
+    """Self-contained HTML of the scene (needs the live server to fetch it), with a legend."""
     html = vis.static_html()
+    html = html.replace("</body>", legend_html() + "</body>", 1)
     if caption:
         note = (
             '<div style="position:fixed;left:8px;bottom:8px;z-index:10;background:rgba(255,255,255,0.85);'
@@ -382,4 +410,4 @@ def static_page(vis: meshcat.Visualizer, caption: str | None = None) -> str:
     return html
 
 
-__all__ = ["EXPERIMENT_ORDER", "MeshcatServer", "SceneInfo", "build_scene", "check_scene_arguments", "static_page"]
+__all__ = ["EXPERIMENT_ORDER", "LEGEND", "MeshcatServer", "SceneInfo", "build_scene", "check_scene_arguments", "legend_html", "static_page"]

@@ -71,3 +71,17 @@ def test_the_notes_the_report_cites_are_shipped(tmp_path):
     assert shipped == (Path(__file__).parents[1] / "docs" / "paper-notes.md").read_text(encoding="utf-8")
     result = paper_figures.section(ReportContext(PROTOTYPE, 0.01, tmp_path), QUICK)
     assert "(paper-notes.md)" in result.markdown and (tmp_path / "paper-notes.md").read_text(encoding="utf-8") == shipped
+
+
+def test_the_3d_page_has_a_legend_in_the_scene_colours():
+    from orthoglide_pin import viewer
+
+    class FakeVisualizer:
+        def static_html(self):
+            return "<html><body><canvas></canvas></body></html>"
+
+    page = viewer.static_page(FakeVisualizer(), "arrows: a caption")
+    assert page.count("X leg: carriage") == 1 and "dial gauge" in page and "Max posture" in page and "a caption" in page
+    colours = dict((text.split(":")[0], colour) for colour, text in viewer.LEGEND)
+    for leg in "xyz":  # the legend's swatches are the colours the scene draws the axes with
+        assert colours[f"{leg.upper()} leg"] == f"#{viewer.LEG_COLORS[leg]:06x}"
