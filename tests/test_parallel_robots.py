@@ -119,5 +119,7 @@ def test_spherical_replacements_of_the_disney_leg_and_its_misspelt_joint():
     chain = load("disney_robot")
     spherical = [chain.model.names[j] for j in range(1, chain.model.njoints) if chain.model.joints[j].shortname() == "JointModelSpherical"]
     assert len(spherical) == 10
-    with pytest.raises(ModelFileError, match="joint_name names joint.*left_spherical_free_foot"):
+    with pytest.raises(
+        ModelFileError, match="joint_name names joint.*'left_spherical_free_foot' \\(did you mean 'left_s\u0125erical_free_foot'\\?\\)"
+    ):
         load_closed_chain(ROBOTS_DIR / "disney_robot" / "robot.urdf", geometry=False)

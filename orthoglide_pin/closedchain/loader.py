@@ -17,6 +17,7 @@ looked up in ``package_dirs``. The root is fixed, or a free flyer on request.
 
 from __future__ import annotations
 
+import difflib
 import xml.etree.ElementTree as ET
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -227,7 +228,7 @@ def closed_chain_from_model(
     constraints = tuple(build_constraint(model, loop) for loop in parsed.loops)
     missing = [n for n in parsed.actuated if not model.existJointName(n)]
     if missing:
-        raise ModelFileError(f"sidecar names actuated joint(s) the model lacks: {', '.join(missing)}")
+        raise ModelFileError(f"sidecar names actuated joint(s) the model lacks: {_with_suggestions(missing, list(model.names))}")
     joints = [model.joints[model.getJointId(n)] for n in parsed.actuated]
     multi = [n for n, j in zip(parsed.actuated, joints) if j.nv != 1 or j.nq != 1]
     if multi:
@@ -275,7 +276,7 @@ def replace_joints(
     kinds = dict(replacements)
     missing = [n for n in kinds if not model.existJointName(n)]
     if missing:
-        raise ModelFileError(f"sidecar joint_name names joint(s) the URDF lacks: {', '.join(missing)}")
+        raise ModelFileError(f"sidecar joint_name names joint(s) the URDF lacks: {_with_suggestions(missing, list(model.names))}")
     new = pin.Model()
     new.name = model.name
     new.gravity = model.gravity
@@ -363,8 +364,17 @@ def _link_of_mesh(urdf_text: str, filename: str) -> str:
 
 def _frame_id(model: pin.Model, name: str, where: str) -> int:
     if not model.existFrame(name):
-        raise ModelFileError(f"sidecar names frame {name!r}, which {where} lacks")
+        raise ModelFileError(f"sidecar names frame {_with_suggestions([name], [f.name for f in model.frames])}, which {where} lacks")
     return model.getFrameId(name)
+
+
+def _with_suggestions(names: Sequence[str], known: Sequence[str]) -> str:
+    """``'a' (did you mean 'b'?), 'c'``: each missing name with the closest known one."""
+    parts = []
+    for name in names:
+        close = difflib.get_close_matches(name, known, n=1, cutoff=0.8)
+        parts.append(f"{name!r} (did you mean {close[0]!r}?)" if close else repr(name))
+    return ", ".join(parts)
 
 
 def _read_only(values) -> np.ndarray:
