@@ -15,7 +15,9 @@ measured in the same process. Nothing here is asserted by a test.
 * the elastostatic closure (VJM model, Newton on the KKT system) of the same
   over-constrained geometries (tilts and offsets), unloaded, against the rigid
   least-squares closure of the same postures; and the Cartesian stiffness matrix of the
-  platform per posture.
+  platform per posture;
+* ``orthoglide design`` for 12 readings, and its exchange step with rank-one updates
+  against the direct covariance formula (same start, same optimum).
 
 Usage: ``python -m analysis.benchmark [--geometries N] [--json]``
 """
@@ -185,6 +187,35 @@ def time_sensitivity(geometry, eps: float = 1e-6) -> dict:
     return {"ift_s": t_ift, "fd_s": t_fd, "max_difference": float(np.max(np.abs(J - np.stack(cols, 1)))), "parameters": len(names)}
 
 
+def time_design(readings: int = 12) -> dict:
+    """``orthoglide design`` for the prototype (params criterion), and its exchange step with the
+    direct covariance formula instead of the rank-one update (same start, same answer)."""
+    from orthoglide_pin.study import design as d
+    from orthoglide_pin.study.feasibility import GaugeLimits
+
+    t0 = time.perf_counter()
+    result = d.design_protocol(PROTOTYPE, readings)
+    total = time.perf_counter() - t0
+    sensitivity = ReadingSensitivity(PROTOTYPE)
+    names = result.assessment.parameters
+    candidates = d.build_candidates(sensitivity, names, GaugeLimits())
+    criterion = d.Criterion("params", 0.01)
+    start = d.greedy(candidates, readings, criterion)
+    times, values = [], []
+    for swap in (d.swap_values, d.direct_swap_values):
+        t0 = time.perf_counter()
+        values.append(d.exchange(candidates, start, criterion, swap).value)
+        times.append(time.perf_counter() - t0)
+    return {
+        "total_s": total,
+        "max_std_mm": max(result.assessment.std.values()),
+        "candidates": result.candidates,
+        "exchange_s": times[0],
+        "exchange_direct_s": times[1],
+        "same_value": abs(values[0] - values[1]) <= 1e-9 * abs(values[1]),
+    }
+
+
 def run(geometries: int = 20, repeat: int = 5, seed: int = 0, quiet: bool = True) -> dict:
     rng = np.random.default_rng(seed)
     six = _cases(random_geometries(rng, geometries, errors=False))
@@ -197,6 +228,7 @@ def run(geometries: int = 20, repeat: int = 5, seed: int = 0, quiet: bool = True
     pss_rate = time_pss([s.omodel.geometry for s, _ in six], repeat)
     sens = time_sensitivity(six[0][0].omodel.geometry)
     elastic = time_elastostatic(err, repeat)
+    design = time_design()
     rows = [
         {"what": "closure, six-parameter geometries (package)", "value": rate_six, "unit": "solves/s", "note": f"{it_six:.2f} iterations"},
         {
@@ -248,6 +280,19 @@ def run(geometries: int = 20, repeat: int = 5, seed: int = 0, quiet: bool = True
             "value": elastic["stiffness_ms"],
             "unit": "ms/posture",
             "note": "one KKT solve with six right-hand sides",
+        },
+        {
+            "what": "orthoglide design, 12 readings, params criterion (target < 10 s)",
+            "value": design["total_s"],
+            "unit": "s",
+            "note": f"{design['candidates']} feasible candidates; largest std {design['max_std_mm']:.3f} mm; model build included",
+        },
+        {
+            "what": "  its Fedorov exchange from the greedy start (rank-one updates)",
+            "value": design["exchange_s"],
+            "unit": "s",
+            "note": f"{design['exchange_direct_s'] / design['exchange_s']:.1f}x faster than the direct formula "
+            f"({design['exchange_direct_s']:.2f} s); same optimum: {design['same_value']}",
         },
     ]
     result = {"machine": machine(), "geometries": geometries, "postures_per_geometry": len(POSTURES), "rows": rows}

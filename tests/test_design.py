@@ -376,3 +376,36 @@ def test_simulate_and_calibrate_a_protocol_through_the_readings_header(capsys, t
     assert code == 1 and "gauge fraction" in err
     code, _, err = run(capsys, "simulate", "--protocol", protocol_file, "--bar-radius", 5, "--out", tmp_path / "x.csv")
     assert code == 1 and "--protocol" in err
+
+
+def test_sensitivity_of_a_protocol_file(capsys, tmp_path, designed):
+    from orthoglide_pin.study.protocol import write_protocol
+
+    path = write_protocol(tmp_path / "p.yaml", designed.protocol)
+    code, out, err = run(capsys, "sensitivity", "--protocol", path, "--json")
+    assert code == 0, err
+    data = json.loads(out)
+    assert data["readings"] == list(designed.protocol.names) and data["jacobian_analytic"] is None
+    for name in SIX_PARAMETERS:  # eq. (12) of covariance.py with the design's noise, against the design's batched formula
+        assert data["std_mm"][name] == pytest.approx(designed.assessment.std[name], rel=1e-9)
+
+
+def test_beyond_the_six_offsets_that_translate_the_machine_are_out_of_reach(sensitivity, designed):
+    """Moving the whole machine (carriage axes and encoder zeros) by t changes no reading taken
+    against Zero: leg observation cannot see it, so design names it instead of printing a std."""
+    t = (3e-4, -2e-4, 5e-4)
+    moved = PROTOTYPE.replace(drho=t, axis_offset=((t[1], t[2]), (t[2], t[0]), (t[0], t[1])))  # legs' (a, b) axes: yz, zx, xy
+    from orthoglide_pin.machine.gauges import full_model_readings
+
+    design = designed.protocol.design
+    change = full_model_readings(moved, design=design).readings - full_model_readings(PROTOTYPE, design=design).readings
+    assert np.max(np.abs(change)) < 1e-10  # physically invisible (0.5 mm moves, below 1e-7 mm of reading)
+    names = expand_parameters("six+offsets")
+    with pytest.raises(DesignError, match="no feasible protocol identifies"):
+        design_protocol(PROTOTYPE, 12, names, sensitivity=sensitivity, restarts=0, grid=5)
+    result = design_protocol(PROTOTYPE, 12, names, sensitivity=sensitivity, restarts=0, drop_unreachable=True, grid=5)
+    assert len(result.out_of_reach) == 3 and len(result.blind_to) == 3
+    assert set(result.assessment.parameters) | set(result.out_of_reach) == set(names)
+    J = build_candidates(sensitivity, names, GaugeLimits(), grid=5).jacobian
+    v = np.array([*t, 0.0, 0.0, 0.0, t[1], t[2], t[2], t[0], t[0], t[1]])  # drho, dL, offsets (mm per mm: SI works as is)
+    assert np.linalg.norm(J @ v) < 1e-9 * np.linalg.norm(J) * np.linalg.norm(v)

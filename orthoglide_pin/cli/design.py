@@ -35,6 +35,11 @@ def add_parser(subparsers) -> None:
     parser.add_argument(
         "--restarts", type=int, default=3, metavar="K", help="random starts of the exchange besides the greedy one (default 3)"
     )
+    parser.add_argument(
+        "--drop-unreachable",
+        action="store_true",
+        help="leave out (and name) the parameters no feasible protocol can tell apart, instead of refusing the set",
+    )
     parser.add_argument("--out", metavar="FILE.yaml", help="write the protocol file (YAML, mm)")
     parser.add_argument("--force", action="store_true", help="overwrite an existing --out file")
     parser.add_argument("--json", action="store_true", help="print one JSON object (lengths in mm)")
@@ -57,7 +62,9 @@ def run(args: argparse.Namespace) -> int:
     names = expand_parameters(args.params)
     if args.out and Path(args.out).exists() and not args.force:
         raise OrthoglideError(f"refusing to overwrite {args.out} (use --force)")
-    result = design_protocol(geometry, args.readings, names, args.criterion, limits, args.sigma, args.seed, args.restarts)
+    result = design_protocol(
+        geometry, args.readings, names, args.criterion, limits, args.sigma, args.seed, args.restarts, drop_unreachable=args.drop_unreachable
+    )
     if args.out:
         comment = (
             f"designed by orthoglide design: criterion {args.criterion}, {args.readings} readings, parameters {'+'.join(names)}, "
@@ -70,6 +77,9 @@ def run(args: argparse.Namespace) -> int:
         return 0
     print_table(result, report, args)
     return 0
+
+
+PRACTICAL_STD = 1.0  # mm or deg: see orthoglide_pin.study.design.PRACTICAL_STD
 
 
 def to_json(result, limits, args: argparse.Namespace) -> dict:
@@ -95,6 +105,9 @@ def to_json(result, limits, args: argparse.Namespace) -> dict:
         },
         "candidates": {"feasible": result.candidates, "postures": result.postures, "readings_tried": result.considered},
         "search": {"sweeps": result.search.sweeps, "swaps": result.search.swaps, "restarts": args.restarts},
+        "out_of_reach": list(result.out_of_reach),
+        "blind_to": list(result.blind_to),
+        "beyond_practical_reach": [n for n, v in (result.assessment.std or {}).items() if v > PRACTICAL_STD],
         "seconds": result.seconds,
         "out": args.out,
     }
@@ -104,6 +117,10 @@ def print_table(result, report: dict, args: argparse.Namespace) -> None:
     from ..machine.geometry import parameter_unit
 
     a, ref = result.assessment, result.reference
+
+    def shown(value: float, unit: str) -> str:
+        return f"{value:10.4f} {unit}" if value <= PRACTICAL_STD else f"out of reach (> {PRACTICAL_STD:g} {unit})"
+
     c = report["constraints"]
     print(
         f"Designed protocol: {len(result.protocol)} readings, criterion {result.criterion}, sigma {args.sigma:g} mm "
@@ -125,8 +142,12 @@ def print_table(result, report: dict, args: argparse.Namespace) -> None:
     print(f"\n{'parameter':22} {'std, designed':>14} {'std, reference':>15}")
     for n in a.parameters:
         unit = parameter_unit(n)
-        reference = f"{ref.std[n]:10.4f} {unit}" if ref is not None and ref.std else "not identified"
-        print(f"{n:22} {a.std[n]:10.4f} {unit} {reference:>15}")
+        reference = shown(ref.std[n], unit) if ref is not None and ref.std else "not identified"
+        print(f"{n:22} {shown(a.std[n], unit):>14} {reference:>15}")
+    for n in result.out_of_reach:
+        print(f"{n:22} {'left out: no feasible reading tells it apart':>30}")
+    if result.blind_to:
+        print("every feasible reading is blind to: " + "; ".join(result.blind_to))
     print("principal combinations (std, worst first):")
     for text, std in a.combinations:
         print(f"  {std:10.4f}  {text}")

@@ -14,6 +14,11 @@ def add_parser(subparsers) -> None:
     add_geometry(parser)
     parser.add_argument("--params", default="all", metavar="SET", help="all (default), rho, L, extended, or a comma list")
     parser.add_argument("--sigma", type=float, default=0.01, metavar="MM", help="gauge noise std [mm] (default 0.01)")
+    parser.add_argument(
+        "--protocol",
+        metavar="FILE.yaml",
+        help="the readings of this measurement protocol (orthoglide design) instead of the paper's twelve",
+    )
     parser.add_argument("--json", action="store_true", help="print one JSON object (lengths in mm)")
     parser.set_defaults(handler=run)
 
@@ -30,24 +35,31 @@ def run(args: argparse.Namespace) -> int:
     geometry = geometry_from_args(args)
     check_sigma(args.sigma)
     names = resolve_parameters(args.params)
-    J_si = ReadingSensitivity(geometry).jacobian(names)
+    design, labels = None, READINGS
+    if args.protocol is not None:
+        from ..study.protocol import load_protocol
+
+        design = load_protocol(args.protocol, geometry)[0].design
+        labels = design.names
+    J_si = ReadingSensitivity(geometry).jacobian(names, design)
     J = scale_to_boundary_units(J_si, names)  # mm per mm or per deg
     info = analyse(J, names)
     analytic = None
-    if all(n in SIX_PARAMETERS for n in names):
+    if design is None and all(n in SIX_PARAMETERS for n in names):  # eq. (11) is the paper's twelve readings
         columns = [SIX_PARAMETERS.index(n) for n in names]
         analytic = scale_to_boundary_units(analytic_jacobian(geometry)[:, columns], names)
     std, std_gls = {}, {}
     if info.identifiable:
         sigma = args.sigma  # mm: J is in mm per boundary unit, so V is in boundary units squared
-        V = least_squares_covariance(J, sigma)
-        W = gls_covariance(J, sigma)
+        V = least_squares_covariance(J, sigma, design)
+        W = gls_covariance(J, sigma, design)
         std = dict(zip(names, np.sqrt(np.diag(V)).tolist()))
         std_gls = dict(zip(names, np.sqrt(np.diag(W)).tolist()))
     report = {
         "units": "mm",
         "parameter_units": {n: parameter_unit(n) for n in names},
-        "readings": list(READINGS),
+        "readings": list(labels),
+        "protocol": args.protocol,
         "parameters": list(names),
         "jacobian_full": J.tolist(),
         "jacobian_analytic": None if analytic is None else analytic.tolist(),
@@ -70,7 +82,7 @@ def run(args: argparse.Namespace) -> int:
         return 0
     print(f"Reading Jacobian of the full model [mm per mm or per deg], {len(names)} parameter(s)")
     print("reading " + " ".join(f"{n[:11]:>11}" for n in names))
-    for name, row in zip(READINGS, J):
+    for name, row in zip(labels, J):
         print(f"{name:7} " + " ".join(fixed(v, 11, 5) for v in row))
     if analytic is not None:
         print(f"eq. (11) analytic Jacobian: largest difference from the full model {report['max_difference_full_vs_analytic']:.2e}")

@@ -58,6 +58,8 @@ TILTS = tuple(f"axis_tilt_{leg}_{c}" for leg in "xyz" for c in "ab")
 OFFSETS = tuple(f"axis_offset_{leg}_{c}" for leg in "xyz" for c in "ab")
 #: Relative smallest eigenvalue of J^T J below which a design counts as not identifying.
 SINGULAR = 1e-12
+#: A std above this (mm or deg) says a parameter is out of practical reach of the protocol.
+PRACTICAL_STD = 1.0
 _MAX_SWEEPS = 200
 
 
@@ -272,11 +274,7 @@ def swap_values(candidates: CandidateSet, chosen: list[int], position: int, crit
     A = Jr.T @ Jr
     eig = np.linalg.eigvalsh(A)
     if eig[0] <= 1e3 * SINGULAR * max(eig[-1], 1e-300):
-        Js = np.repeat(J[chosen][None], len(J), axis=0)
-        Js[:, position] = J
-        gs = np.repeat(g[chosen][None], len(J), axis=0)
-        gs[:, position] = g
-        return criterion(Js, gs)
+        return direct_swap_values(candidates, chosen, position, criterion)
     H = np.linalg.inv(A)
     sums = {gauge: Jr[gr == gauge].sum(axis=0) for gauge in np.unique(gr)}
     B = sum((np.outer(v, v) for v in sums.values()), np.zeros_like(A))
@@ -292,8 +290,23 @@ def swap_values(candidates: CandidateSet, chosen: list[int], position: int, crit
     return criterion.value_of(criterion.sigma**2 * V, np.ones(len(J), dtype=bool))
 
 
-def exchange(candidates: CandidateSet, start: list[int], criterion: Criterion) -> Search:
-    """Fedorov exchange from ``start`` until no single replacement improves the criterion."""
+def direct_swap_values(candidates: CandidateSet, chosen: list[int], position: int, criterion: Criterion) -> np.ndarray:
+    """The same as :func:`swap_values` by the direct batched formula (the benchmark's baseline)."""
+    J, g = candidates.jacobian, candidates.gauges
+    Js = np.repeat(J[chosen][None], len(J), axis=0)
+    Js[:, position] = J
+    gs = np.repeat(g[chosen][None], len(J), axis=0)
+    gs[:, position] = g
+    return criterion(Js, gs)
+
+
+def exchange(candidates: CandidateSet, start: list[int], criterion: Criterion, swap=None) -> Search:
+    """Fedorov exchange from ``start`` until no single replacement improves the criterion.
+
+    ``swap``: how the criterion of every single replacement is computed (default
+    :func:`swap_values`; :func:`direct_swap_values` gives the same values more slowly).
+    """
+    swap = swap or swap_values
     J, g = candidates.jacobian, candidates.gauges
     chosen = list(start)
     value = float(criterion(J[chosen][None], g[chosen][None])[0])
@@ -302,7 +315,7 @@ def exchange(candidates: CandidateSet, start: list[int], criterion: Criterion) -
     while improved and sweeps < _MAX_SWEEPS:
         improved, sweeps = False, sweeps + 1
         for position in range(len(chosen)):
-            values = swap_values(candidates, chosen, position, criterion)
+            values = swap(candidates, chosen, position, criterion)
             values[chosen] = np.inf  # no reading twice (the current one is `value`)
             best = int(np.argmin(values))
             if values[best] < value - 1e-12 * abs(value):
@@ -382,6 +395,8 @@ class DesignResult(NamedTuple):
         candidates: Feasible candidates; ``postures``/``considered``: postures and readings tried.
         search: The exchange that won (sweeps, swaps).
         seconds: Wall time of the whole design [s].
+        out_of_reach: Parameters left out (``drop_unreachable``): no feasible reading tells them
+            apart from the others; ``blind_to``: the combinations no feasible reading sees.
     """
 
     protocol: Protocol
@@ -396,6 +411,17 @@ class DesignResult(NamedTuple):
     considered: int
     search: Search
     seconds: float
+    out_of_reach: tuple[str, ...] = ()
+    blind_to: tuple[str, ...] = ()
+
+
+def reachable_subset(jacobian: np.ndarray, names: tuple[str, ...]) -> tuple[str, ...]:
+    """The parameters kept, in order, while each one adds to the rank of the candidates' Jacobian."""
+    kept: list[int] = []
+    for k in range(len(names)):
+        if analyse(jacobian[:, kept + [k]], tuple(names[j] for j in kept + [k])).identifiable:
+            kept.append(k)
+    return tuple(names[k] for k in kept)
 
 
 def design_protocol(
@@ -411,6 +437,7 @@ def design_protocol(
     fractions: tuple[float, ...] = FRACTIONS,
     readings: tuple[ProtocolReading, ...] | None = None,
     sensitivity: ReadingSensitivity | None = None,
+    drop_unreachable: bool = False,
 ) -> DesignResult:
     """Choose ``n_readings`` feasible readings minimising ``criterion`` (see the module docstring).
 
@@ -425,6 +452,8 @@ def design_protocol(
         grid, fractions: The candidate set (ignored when ``readings`` is given).
         readings: An explicit candidate set instead of the generated one.
         sensitivity: A :class:`ReadingSensitivity` of the nominal geometry to reuse.
+        drop_unreachable: Leave out (and report) the parameters no feasible protocol tells
+            apart from those before them in ``names``, instead of refusing the set.
 
     Raises:
         DesignError: ``n_readings`` below the number of parameters or above the candidates; a
@@ -436,8 +465,7 @@ def design_protocol(
     names = resolve_parameters(names)
     if criterion not in CRITERIA:
         raise DesignError(f"unknown criterion {criterion!r}; known: {', '.join(CRITERIA)}")
-    if isinstance(n_readings, bool) or not isinstance(n_readings, int) or n_readings < len(names):
-        raise DesignError(f"{n_readings!r} readings cannot identify {len(names)} parameters: ask for at least {len(names)}")
+    _check_count(n_readings, names)
     nominal = geometry.nominal()
     sensitivity = sensitivity or ReadingSensitivity(nominal)
     candidates = build_candidates(sensitivity, names, limits, grid, fractions, readings)
@@ -446,9 +474,18 @@ def design_protocol(
             f"{n_readings} readings asked for, but only {len(candidates.readings)} feasible candidates exist under the constraints"
         )
     info = analyse(candidates.jacobian, names)
+    out_of_reach: tuple[str, ...] = ()
+    blind = tuple(describe_direction(v, names) for v in info.unidentifiable_directions)
     if not info.identifiable:
-        combos = "; ".join(describe_direction(v, names) for v in info.unidentifiable_directions)
-        raise DesignError(f"no feasible protocol identifies {{{', '.join(names)}}}: every candidate reading is blind to {combos}")
+        if not drop_unreachable:
+            raise DesignError(
+                f"no feasible protocol identifies {{{', '.join(names)}}}: every candidate reading is blind to {'; '.join(blind)}"
+            )
+        kept = reachable_subset(candidates.jacobian, names)
+        out_of_reach = tuple(n for n in names if n not in kept)
+        candidates = candidates._replace(jacobian=candidates.jacobian[:, [names.index(n) for n in kept]])
+        names = kept
+        _check_count(n_readings, names)
     tcp_jacobians = workspace_tcp_jacobians(sensitivity, names)
     search = optimise(candidates, n_readings, Criterion(criterion, sigma_mm, tcp_jacobians), seed, restarts)
     order = sorted(search.chosen, key=lambda k: (candidates.gauges[k], candidates.readings[k].tcp))
@@ -467,7 +504,14 @@ def design_protocol(
         candidates.considered,
         search,
         time.perf_counter() - started,
+        out_of_reach,
+        blind,
     )
+
+
+def _check_count(n_readings, names: tuple[str, ...]) -> None:
+    if isinstance(n_readings, bool) or not isinstance(n_readings, int) or n_readings < len(names):
+        raise DesignError(f"{n_readings!r} readings cannot identify {len(names)} parameters: ask for at least {len(names)}")
 
 
 def assess_protocol(
