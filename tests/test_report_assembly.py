@@ -105,3 +105,16 @@ def test_the_context_builds_one_machine_for_all_sections(context):
     assert "machine" not in vars(context)  # nothing built until a section asks
     machine = context.machine
     assert context.machine is machine and machine.geometry == context.geometry
+
+
+def test_every_section_has_a_test_of_its_own():
+    """A section in SECTIONS is called on its own somewhere in tests/ (issue 10: each on a small case)."""
+    from pathlib import Path
+
+    tests = "\n".join(p.read_text(encoding="utf-8") for p in Path(__file__).parent.glob("test_*.py"))
+    untested = [
+        name
+        for name in map(section_name, SECTIONS)
+        if f"{name}.section(" not in tests and f"orthoglide_pin.report.sections.{name} import section" not in tests
+    ]
+    assert untested == [], f"report sections without a test of their own: {untested}"
