@@ -19,6 +19,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pinocchio as pin
 
 from ..closedchain.closure import EXACT_TOLERANCE, STEP_TOLERANCE, ClosureResult, LoopClosureSolver
 from ..errors import ActuatorRangeError, ClosureError
@@ -50,7 +51,7 @@ class ClosureSolver(LoopClosureSolver):
         super().__init__(omodel.chain, tolerance, max_iterations, weight)
         self.omodel = omodel
         self._given_angle_weight = angle_weight
-        self._guess = np.zeros(self.model.nq)
+        self._guess = pin.neutral(self.model)  # zeros, and an identity free-flyer root
         self._leg_base = [int(k) for k in omodel.actuated]
         self.geometry_changed()
 

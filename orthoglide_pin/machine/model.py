@@ -30,13 +30,14 @@ class OrthoglideModel:
 
     Attributes:
         geometry: The geometry the URDF was generated from (None if loaded from files).
-        model: Pinocchio model of the tree (all joints 1-DOF, so nq == nv).
+        model: Pinocchio model of the tree (all joints 1-DOF, but an optional free-flyer root).
         visual_model: Visual geometry from the URDF.
         constraints: Constraint models, in sidecar order.
         constraint_kinds: ``"3d"`` or ``"6d"`` per constraint.
         constraint_names: ``"frame1~frame2"`` per constraint.
         actuated: q indices of the actuated joints (x, y, z).
-        passive: q indices of every other joint, ascending.
+        passive: Velocity indices of every other joint but a free-flyer root, ascending
+            (the q indices too when there is no free flyer).
         frame_ids: Frame index by name.
         chain: The generic closed chain this model wraps.
     """
@@ -53,15 +54,17 @@ class OrthoglideModel:
     chain: ClosedChain | None = None
 
     @classmethod
-    def from_geometry(cls, geometry: Geometry = PROTOTYPE, visuals: bool = True) -> OrthoglideModel:
+    def from_geometry(cls, geometry: Geometry = PROTOTYPE, visuals: bool = True, free_flyer: bool = False) -> OrthoglideModel:
         """Generate the URDF and sidecar for ``geometry`` in memory and load them.
 
         Args:
             geometry: The geometry.
             visuals: Also build the visual geometry (only a viewer needs it); without,
                 ``visual_model`` is empty.
+            free_flyer: Put the base on a free-flyer root joint (``q[:7]``: position and
+                quaternion of the base), which the closure keeps where it is given.
         """
-        return cls._load(generate_urdf(geometry), yaml.safe_load(generate_sidecar()), geometry, visuals)
+        return cls._load(generate_urdf(geometry), yaml.safe_load(generate_sidecar()), geometry, visuals, free_flyer)
 
     @classmethod
     def from_files(cls, urdf_path: str | Path, sidecar_path: str | Path) -> OrthoglideModel:
@@ -71,24 +74,30 @@ class OrthoglideModel:
         return cls._load(urdf_text, sidecar, None)
 
     @classmethod
-    def _load(cls, urdf_text: str, sidecar: dict, geometry: Geometry | None, visuals: bool = True) -> OrthoglideModel:
-        model = pin.buildModelFromXML(urdf_text)
+    def _load(
+        cls, urdf_text: str, sidecar: dict, geometry: Geometry | None, visuals: bool = True, free_flyer: bool = False
+    ) -> OrthoglideModel:
+        model = pin.buildModelFromXML(urdf_text, pin.JointModelFreeFlyer()) if free_flyer else pin.buildModelFromXML(urdf_text)
         visual_model = pin.buildGeomFromUrdfString(model, urdf_text, pin.GeometryType.VISUAL) if visuals else pin.GeometryModel()
-        return cls.from_pinocchio(model, visual_model, sidecar, geometry)
+        return cls.from_pinocchio(model, visual_model, sidecar, geometry, free_flyer)
 
     @classmethod
     def from_pinocchio(
-        cls, model: pin.Model, visual_model: pin.GeometryModel, sidecar: dict, geometry: Geometry | None = None
+        cls, model: pin.Model, visual_model: pin.GeometryModel, sidecar: dict, geometry: Geometry | None = None, free_flyer: bool = False
     ) -> OrthoglideModel:
         """Wrap a Pinocchio model with loops given as a sidecar mapping (generic core).
 
         ``sidecar`` follows the Extended-URDF convention: ``closed_loop`` (frame pairs),
         ``type`` (``3d``/``6d`` each) and ``name_mot`` (actuated joint names); see
-        :mod:`orthoglide_pin.closedchain.loader`.
+        :mod:`orthoglide_pin.closedchain.loader`. With ``free_flyer`` the root joint is a
+        free flyer (kept fixed by the closure); every other joint has one degree of freedom.
         """
-        if model.nq != model.nv:
-            raise OrthoglideError("expected a model of 1-DOF joints only (nq == nv)")
-        chain = closed_chain_from_model(model, sidecar, visual_model)
+        first = 2 if free_flyer else 1
+        if free_flyer and (model.njoints < 2 or model.joints[1].shortname() != "JointModelFreeFlyer"):
+            raise OrthoglideError("free_flyer: the model's root joint is not a free flyer")
+        if any(model.joints[j].nq != 1 or model.joints[j].nv != 1 for j in range(first, model.njoints)):
+            raise OrthoglideError("expected a model of 1-DOF joints only (nq == nv), apart from a free-flyer root (free_flyer=True)")
+        chain = closed_chain_from_model(model, sidecar, visual_model, free_flyer=free_flyer)
         return cls.from_chain(chain, geometry)
 
     @classmethod
