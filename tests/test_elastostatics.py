@@ -229,3 +229,54 @@ def test_stiffness_at_zero_is_actuator_in_series_with_two_bars():
     bars = 2 * PROTOTYPE.stiffness.material.young_modulus_Pa * area / PROTOTYPE.L
     expected = 1 / (1 / PROTOTYPE.stiffness.actuator_stiffness_N_per_m + 1 / bars)
     np.testing.assert_allclose(stiffness.translational_eigenvalues, [expected] * 3, rtol=1e-12)
+
+
+def test_two_segment_bar_gives_beam_theory_at_both_nodes():
+    # The same builder as the VJM's bars (two rigid segments, a spring after each),
+    # clamped at the world origin and lying along -x.
+    from orthoglide_pin.closedchain.elastostatics import Spring
+    from orthoglide_pin.closedchain.springs import spring_velocity_indices
+    from orthoglide_pin.machine.vjm import _bar
+
+    # 0.01 N: the mid node turns by 3e-6 rad, so the chain is linear to 1e-11.
+    length, force = 0.31025, 0.01
+    model = pin.Model()
+    tip = _bar(model, PROTOTYPE, 0, length, "bar", (0.5,))
+    model.addFrame(pin.Frame("tip", tip, pin.SE3.Identity(), pin.FrameType.OP_FRAME))
+    chain = closed_chain_from_model(model, {"closed_loop": [], "type": [], "name_mot": []})
+    springs = [
+        Spring(n, spring_velocity_indices(model, n), bar_stiffness(PROTOTYPE, length / 2)) for n in ("bar_node1_spring", "bar_spring")
+    ]
+    solver = ElastostaticSolver(chain, springs)
+    data = model.createData()
+    m = PROTOTYPE.stiffness.material
+    E, G = m.young_modulus_Pa, m.shear_modulus_Pa
+    area, inertia = _tube_by_hand()
+    shear_rigidity = PROTOTYPE.stiffness.bar_section.shear_coefficient(m.poisson_ratio) * G * area
+    load = np.array([0.0, 0.0, force, 0.0, 0.0, 0.0])  # across the bar
+    for frame, expected_mid in (
+        ("tip", force * (5 * length**3) / (48 * E * inertia) + force * length / (2 * shear_rigidity)),
+        ("bar_mid", force * (length / 2) ** 3 / (3 * E * inertia) + force * (length / 2) / shear_rigidity),
+    ):
+        eq = solver.solve(np.zeros(model.nq), Loads(np.zeros(3), (FrameLoad(frame, load),)))
+        pin.framesForwardKinematics(model, data, eq.q)
+        mid = data.oMf[model.getFrameId("bar_mid")].translation[2]
+        end = data.oMf[model.getFrameId("tip")].translation[2]
+        if frame == "tip":  # cantilever with an end load: mid deflection 5 F L^3 / (48 E I) + shear
+            assert end == pytest.approx(force * length**3 / (3 * E * inertia) + force * length / shear_rigidity, rel=1e-9)
+            assert mid == pytest.approx(expected_mid, rel=1e-9)
+        else:  # load at mid span: the outer half follows rigidly
+            assert mid == pytest.approx(expected_mid, rel=1e-9)
+            slope = force * (length / 2) ** 2 / (2 * E * inertia)
+            assert end == pytest.approx(expected_mid + slope * length / 2, rel=1e-9)
+
+
+def test_machine_owns_its_elastostatic_model():
+    from orthoglide_pin.machine.machine import Machine
+
+    machine = Machine(PROTOTYPE)
+    model = machine.elastostatics
+    assert machine.elastostatics is model
+    tilted = OVER_CONSTRAINED["axis_tilt_x_a"]
+    machine.set_geometry(tilted)
+    assert machine.elastostatics is not model and machine.elastostatics.geometry == tilted

@@ -134,13 +134,21 @@ class ElastostaticModel:
         platform_on: Where the VJM tree hangs the platform (``x``, ``y``, ``z``, ``free``).
         parallelogram_cut: Where each parallelogram loop is cut (``pa4`` or ``pa2``).
         factors: Factors on the springs (stiffness-ratio studies).
+        bar_nodes: Fractions along each bar (from its carriage-side end) where a spring
+            and a frame ``<leg>_bar<k>_node<j>`` sit besides the platform-side end: loads
+            there (a gauge's force) bend the bar as beam theory says.
     """
 
     def __init__(
-        self, geometry: Geometry, platform_on: str = "x", parallelogram_cut: str = "pa4", factors: SpringFactors = UNIT_FACTORS
+        self,
+        geometry: Geometry,
+        platform_on: str = "x",
+        parallelogram_cut: str = "pa4",
+        factors: SpringFactors = UNIT_FACTORS,
+        bar_nodes: tuple[float, ...] = (),
     ) -> None:
         self.geometry = geometry
-        self.vjm: VJMModel = build_vjm(geometry, platform_on, parallelogram_cut, factors)
+        self.vjm: VJMModel = build_vjm(geometry, platform_on, parallelogram_cut, factors, bar_nodes)
         self.solver = ElastostaticSolver(self.vjm.chain, self.vjm.springs)
         self.model = self.vjm.chain.model
         self.data = self.model.createData()

@@ -22,7 +22,7 @@ from __future__ import annotations
 import math
 import xml.etree.ElementTree as ET
 from collections.abc import Callable, Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
@@ -37,6 +37,9 @@ from .placements import tree_placements
 from .postures import POSTURES, PostureSolution, solve_postures
 from .pss import PSSModel
 from .urdf import actuated_joints, generate_sidecar, generate_urdf, physical_links
+
+if TYPE_CHECKING:
+    from .elastostatics import ElastostaticModel
 
 
 class Machine:
@@ -125,6 +128,18 @@ class Machine:
     def pss(self) -> PSSModel:
         """The PSS model of the current geometry (its six parameters)."""
         return self.solver.pss  # type: ignore[return-value]
+
+    @property
+    def elastostatics(self) -> ElastostaticModel:
+        """The elastostatic (VJM) model of the current geometry, built once per geometry.
+
+        Its own Pinocchio model with the virtual springs of ``geometry.stiffness``
+        (:mod:`orthoglide_pin.machine.elastostatics`); rebuilt, not updated in place, when
+        the geometry changes.
+        """
+        from .elastostatics import ElastostaticModel
+
+        return self.memo("elastostatics", lambda: ElastostaticModel(self._geometry))
 
     @property
     def nominal_pss(self) -> PSSModel:

@@ -95,13 +95,20 @@ class VJMModel(NamedTuple):
 
 
 def build_vjm(
-    geometry: Geometry, platform_on: str = "x", parallelogram_cut: str = "pa4", factors: SpringFactors = UNIT_FACTORS
+    geometry: Geometry,
+    platform_on: str = "x",
+    parallelogram_cut: str = "pa4",
+    factors: SpringFactors = UNIT_FACTORS,
+    bar_nodes: tuple[float, ...] = (),
 ) -> VJMModel:
     """Build the VJM model of a geometry (springs from ``geometry.stiffness``, times ``factors``).
 
     Raises:
         GeometryError: an unknown cut choice.
     """
+    bar_nodes = tuple(float(f) for f in bar_nodes)
+    if any(not 0.0 < f < 1.0 for f in bar_nodes) or list(bar_nodes) != sorted(set(bar_nodes)):
+        raise GeometryError(f"bar_nodes must be increasing fractions strictly between 0 and 1, got {bar_nodes}")
     if platform_on not in PLATFORM_CHOICES:
         raise GeometryError(f"platform_on must be one of {', '.join(PLATFORM_CHOICES)}, got {platform_on!r}")
     if parallelogram_cut not in PARALLELOGRAM_CUTS:
@@ -111,7 +118,7 @@ def build_vjm(
     loops: list[tuple[str, str]] = []
     side_joints = {}
     for i, leg in enumerate(LEGS):
-        side_joints[leg] = _leg(model, geometry, i, parallelogram_cut, loops)
+        side_joints[leg] = _leg(model, geometry, i, parallelogram_cut, loops, bar_nodes)
     _platform(model, geometry, platform_on, side_joints, loops)
     sidecar = {
         "closed_loop": [list(pair) for pair in loops],
@@ -121,7 +128,7 @@ def build_vjm(
     chain = closed_chain_from_model(model, sidecar)
     if not all(np.isfinite(f) and f > 0.0 for f in factors):
         raise GeometryError(f"spring factors must be positive and finite, got {tuple(factors)}")
-    springs = _springs(model, geometry, factors)
+    springs = _springs(model, geometry, factors, bar_nodes)
     return VJMModel(geometry, chain, springs, platform_on, parallelogram_cut)
 
 
@@ -140,15 +147,17 @@ def bar_stiffness(geometry: Geometry, length_m: float, factors: SpringFactors = 
     return np.linalg.inv(C)
 
 
-def _springs(model: pin.Model, g: Geometry, factors: SpringFactors) -> tuple[Spring, ...]:
+def _springs(model: pin.Model, g: Geometry, factors: SpringFactors, nodes: tuple[float, ...]) -> tuple[Spring, ...]:
     springs = []
     k_actuator = np.array([[g.stiffness.actuator_stiffness_N_per_m * factors.actuator]])
     for i, leg in enumerate(LEGS):
         name = f"{leg}_actuator_spring"
         springs.append(Spring(name, np.array([model.joints[model.getJointId(name)].idx_v]), k_actuator))
         for k, length in zip((1, 2), g.bar_lengths(i)):
-            name = f"{leg}_bar{k}_spring"
-            springs.append(Spring(name, spring_velocity_indices(model, name), bar_stiffness(g, length, factors)))
+            cuts = (0.0, *nodes, 1.0)
+            for j, (a, b) in enumerate(zip(cuts[:-1], cuts[1:])):
+                name = f"{leg}_bar{k}_node{j + 1}_spring" if b < 1.0 else f"{leg}_bar{k}_spring"
+                springs.append(Spring(name, spring_velocity_indices(model, name), bar_stiffness(g, (b - a) * length, factors)))
     return tuple(springs)
 
 
@@ -156,7 +165,40 @@ def _inertia(mass_properties, centre) -> pin.Inertia:
     return pin.Inertia(mass_properties.mass_kg, np.asarray(centre, dtype=float), np.array(mass_properties.inertia_kg_m2))
 
 
-def _leg(model: pin.Model, g: Geometry, i: int, cut: str, loops: list) -> int:
+def _bar(model: pin.Model, g: Geometry, joint: int, length: float, name: str, nodes: tuple[float, ...] = ()) -> int:
+    """A bar along -x of ``joint``'s frame: rigid pieces, each followed by a 6-dof spring.
+
+    ``nodes``: fractions of the length from the carriage-side end (0 < f < 1) where a
+    spring and a frame ``<name>_node<k>`` sit besides the platform-side end; a load at a
+    node bends the bar as beam theory says (each piece's spring has the compliance of
+    that piece clamped at its start). The frame ``<name>_mid`` is at the midpoint (on the
+    rigid piece that holds it, or on the node there). Returns the last spring joint (at
+    the platform-side end, in the spring frame).
+    """
+    section, density = g.stiffness.bar_section, g.stiffness.material.density_kg_per_m3
+    cuts = (0.0, *nodes, 1.0)
+    parent = joint
+    for k, (a, b) in enumerate(zip(cuts[:-1], cuts[1:])):
+        piece = (b - a) * length
+        mass = _inertia(prismatic_bar_inertia(section, piece, density), (0.0, 0.0, 0.0))
+        if k == 0:  # in the bar joint's frame, the bar along -x
+            model.appendBodyToJoint(parent, mass, pin.SE3(np.eye(3), np.array([-0.5 * piece, 0.0, 0.0])))
+            placement = pin.SE3(_FLIP, np.array([-piece, 0.0, 0.0]))
+        else:  # in the previous spring's frame, the bar along +x
+            model.appendBodyToJoint(parent, mass, pin.SE3(np.eye(3), np.array([0.5 * piece, 0.0, 0.0])))
+            placement = pin.SE3(np.eye(3), np.array([piece, 0.0, 0.0]))
+        if a <= 0.5 < b:
+            offset = (0.5 - a) * length
+            mid = pin.SE3(np.eye(3), np.array([-offset, 0.0, 0.0])) if k == 0 else pin.SE3(_FLIP.T, np.array([offset, 0.0, 0.0]))
+            model.addFrame(pin.Frame(f"{name}_mid", parent, mid, pin.FrameType.OP_FRAME))
+        spring = f"{name}_node{k + 1}_spring" if b < 1.0 else f"{name}_spring"
+        parent = add_six_dof_spring(model, parent, placement, spring)
+        if b < 1.0:
+            model.addFrame(pin.Frame(f"{name}_node{k + 1}", parent, pin.SE3(_FLIP.T, np.zeros(3)), pin.FrameType.OP_FRAME))
+    return parent
+
+
+def _leg(model: pin.Model, g: Geometry, i: int, cut: str, loops: list, nodes: tuple[float, ...] = ()) -> int:
     """Add one leg; return the joint of its platform side (after the platform revolute)."""
     leg = LEGS[i]
     P = tree_placements(g).joints
@@ -177,10 +219,7 @@ def _leg(model: pin.Model, g: Geometry, i: int, cut: str, loops: list) -> int:
     ends = []
     for k, (length, pa_in, pa_out) in enumerate(((l1, "pa1", "pa2"), (l2, "pa3", "pa4")), start=1):
         bar = model.addJoint(proximal, pin.JointModelRY(), P[f"{leg}_{pa_in}"], f"{leg}_{pa_in}")
-        section = g.stiffness.bar_section
-        model.appendBodyToJoint(bar, _inertia(prismatic_bar_inertia(section, length, density), (-0.5 * length, 0, 0)), pin.SE3.Identity())
-        model.addFrame(pin.Frame(f"{leg}_bar{k}_mid", bar, pin.SE3(np.eye(3), np.array([-0.5 * length, 0, 0])), pin.FrameType.OP_FRAME))
-        tip = add_six_dof_spring(model, bar, pin.SE3(_FLIP, np.array([-length, 0.0, 0.0])), f"{leg}_bar{k}_spring")
+        tip = _bar(model, g, bar, length, f"{leg}_bar{k}", nodes)
         end = model.addJoint(tip, pin.JointModelRY(), pin.SE3(_FLIP.T, np.zeros(3)), f"{leg}_{pa_out}")
         ends.append(end)
     # The distal short side hangs on the uncut end; the cut end carries a massless copy.

@@ -1,0 +1,77 @@
+"""How much a dial gauge's own force biases its readings (elastostatic model).
+
+A dial gauge presses its tip on the leg with its spring, about 1 N. The leg yields: the
+touched point moves away from the gauge by ``c F``, ``c`` the compliance of the mechanism
+at that point along the measuring direction. An observation of the paper is the
+difference of two raw readings of the same gauge (a Max/Min posture minus Zero), so only
+the change of ``c`` between the two contact points counts.
+
+The gauge stays where it stood at Zero (at the middle of the leg, see
+:mod:`orthoglide_pin.machine.gauges`); at the Max/Min posture of its leg the leg has slid
+along its axis by the stroke ``s`` (it stays parallel to it there), so the gauge touches
+the bar at the fraction ``1/2 + s / L`` of its length from the carriage-side end. The VJM
+model gets a spring and a frame at those points of every bar (``bar_nodes``), so the
+bar's own bending under the point force is that of beam theory.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from ..machine.elastostatics import ElastostaticModel
+from ..machine.gauges import READINGS
+from ..machine.geometry import PROTOTYPE, Geometry
+from ..machine.postures import commanded_actuators
+
+_AXIS = {"x": 0, "y": 1, "z": 2}
+
+
+class GaugeForceBias(NamedTuple):
+    """The gauge-force effect on one observation of the paper (SI).
+
+    Attributes:
+        reading: Name, e.g. ``xy+`` (x-direction reading on the Y leg at YMax).
+        posture: The Max/Min posture of the observation.
+        yield_at_zero_m: How far the touched point yields at Zero, per bar [m].
+        yield_at_posture_m: The same at the posture [m].
+        bias_m: Posture minus Zero, per bar: the bias of the observation [m].
+    """
+
+    reading: str
+    posture: str
+    yield_at_zero_m: tuple[float, float]
+    yield_at_posture_m: tuple[float, float]
+    bias_m: tuple[float, float]
+
+
+def contact_fractions(geometry: Geometry) -> dict[str, float]:
+    """Where a gauge set at Zero touches its leg's bars: ``Zero``, ``Max``, ``Min`` -> fraction from the carriage side."""
+    return {"Zero": 0.5, "Max": 0.5 + geometry.rho_max / geometry.L, "Min": 0.5 + geometry.rho_min / geometry.L}
+
+
+def gauge_force_bias(geometry: Geometry = PROTOTYPE, force_N: float = 1.0) -> list[GaugeForceBias]:
+    """The gauge-force bias of each of the paper's twelve observations, for a gauge force ``force_N``."""
+    fractions = contact_fractions(geometry)
+    nodes = tuple(sorted(fractions.values()))
+    node_of = {key: nodes.index(value) + 1 for key, value in fractions.items()}
+    model = ElastostaticModel(geometry, bar_nodes=nodes)
+    equilibria = {}
+
+    def yielding(posture: str, leg: str, direction: int, where: str) -> tuple[float, float]:
+        if posture not in equilibria:
+            equilibria[posture] = model.solve(commanded_actuators(geometry, posture), posture=posture)
+        q = np.asarray(equilibria[posture].q)
+        frames = (f"{leg}_bar{k}_node{node_of[where]}" for k in (1, 2))
+        return tuple(float(model.solver.compliance(q, frame)[direction, direction]) * force_N for frame in frames)  # type: ignore[return-value]
+
+    out = []
+    for name in READINGS:
+        direction, leg, sign = _AXIS[name[0]], name[1], name[2]
+        where = "Max" if sign == "+" else "Min"
+        posture = f"{leg.upper()}{where}"
+        zero = yielding("Zero", leg, direction, "Zero")
+        there = yielding(posture, leg, direction, where)
+        out.append(GaugeForceBias(name, posture, zero, there, (there[0] - zero[0], there[1] - zero[1])))
+    return out
