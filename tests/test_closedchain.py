@@ -181,8 +181,14 @@ def test_weld_jacobian_is_the_derivative_of_the_residual_with_a_spherical_joint(
     }
     solver = LoopClosureSolver(fivebar_chain(sidecar=sidecar), angle_weight=0.1)
     model = solver.model
-    q = pin.randomConfiguration(model, -np.ones(model.nq), np.ones(model.nq))
-    _, J = solver.evaluate(q)
+    pin.seed(int(rng.integers(2**31)))  # Pinocchio's own generator: independent of the tests run before
+    while True:
+        q = pin.randomConfiguration(model, -np.ones(model.nq), np.ones(model.nq))
+        _, J = solver.evaluate(q)
+        # log6 is singular at a weld angle of pi: draw configurations away from it, where
+        # the residual is smooth and central differences are accurate.
+        if np.linalg.norm(pin.log3(solver.cdatas[0].c1Mc2.rotation)) < 3.0:
+            break
     J = J.copy()
     eps = 1e-7
     fd = np.column_stack(
