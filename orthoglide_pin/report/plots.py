@@ -122,3 +122,17 @@ def monte_carlo_histograms(errors_mm: np.ndarray, predicted_std_mm: np.ndarray, 
     for ax in np.ravel(axes)[:n]:
         ax.legend(fontsize=6, loc="upper right")
     return _save(fig, path)
+
+
+def stiffness_map(x_mm, y_mm, values: np.ndarray, path: Path) -> Path:
+    """Smallest translational eigen-stiffness [N/um] over the z = 0 slice; NaN (blank) out of reach."""
+    fig, ax = plt.subplots(figsize=(5.4, 4.4))
+    im = ax.pcolormesh(x_mm, y_mm, np.ma.masked_invalid(values), shading="auto", cmap="viridis")
+    ax.set_xlabel("TCP x [mm]")
+    ax.set_ylabel("TCP y [mm]")
+    ax.set_title(
+        f"smallest translational eigen-stiffness, z = 0 slice\nmin {np.nanmin(values):.3g}, max {np.nanmax(values):.3g} N/um", fontsize=9
+    )
+    ax.set_aspect("equal")
+    fig.colorbar(im, ax=ax, label="k_min [N/um]")
+    return _save(fig, path)

@@ -34,6 +34,7 @@ from .sections import (
     postures,
     precision,
     sensitivity,
+    stiffness,
     validation,
     viewer,
 )
@@ -52,6 +53,7 @@ SECTIONS = (
     monte_carlo.section,
     paper_figures.section,
     calibration_accuracy.section,
+    stiffness.section,
     viewer.section,
 )
 

@@ -19,6 +19,8 @@ class ReportSettings:
         seed: Seed of every random draw of the report.
         viewer: Write the meshcat page of the postures (starts a meshcat server).
         accuracy_grid: Targets per axis of the accuracy maps of the calibration example.
+        stiffness_grid: Points per axis of the stiffness map (elastostatic model).
+        stiffness_variations: Stiffness-ratio variations of the elastostatic comparison (1: the default only).
     """
 
     samples: int = 20
@@ -28,7 +30,11 @@ class ReportSettings:
     seed: int = 0
     viewer: bool = True
     accuracy_grid: int = 5
+    stiffness_grid: int = 9
+    stiffness_variations: int = 3
 
 
 #: Reduced settings: the whole report in a few seconds (tests, ``orthoglide report --quick``).
-QUICK = ReportSettings(samples=2, grid=2, workspace_grid=5, monte_carlo_trials=40, viewer=False, accuracy_grid=3)
+QUICK = ReportSettings(
+    samples=2, grid=2, workspace_grid=5, monte_carlo_trials=40, viewer=False, accuracy_grid=3, stiffness_grid=3, stiffness_variations=1
+)
