@@ -136,8 +136,11 @@ def test_header_round_trip_and_unknown_keys(tmp_path):
     back = read_readings_file(path)
     assert back.measurement == MeasurementModel("bar_surface", 0.005, 0.5, PROTOTYPE.rho_max, PROTOTYPE.rho_min, 1e-5)
     assert back.header["source"] == "a test"
-    with pytest.raises(MeasurementModelError, match="unknown header key 'gauge_force_n'"):
+    with pytest.raises(MeasurementModelError, match="unknown header key 'gauge_force'"):
+        parse_header(["# gauge_force: 2"])
+    with pytest.raises(MeasurementModelError, match="gauge force 2 N: the readings' model is rigid"):
         parse_header(["# gauge_force_n: 2"])
+    assert parse_header(["# gauge_force_n: 0"])[0] == MeasurementModel()
     with pytest.raises(MeasurementModelError, match="not a gauge model"):
         parse_header(["# gauge_model: laser"])
     assert parse_header(["# simulated by hand (free text: no key)"]) == (None, {})

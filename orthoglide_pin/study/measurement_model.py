@@ -77,6 +77,13 @@ def _fraction(key: str, text: str) -> float:
     return value
 
 
+def _newtons(key: str, text: str) -> float:
+    value = _number_mm(key, text) * 1e3
+    if value < 0.0:
+        raise MeasurementModelError(f"header {key}: a gauge force is not negative, got {text}")
+    return value
+
+
 def _gauge_model(key: str, text: str) -> str:
     if text not in GAUGE_MODELS:
         raise MeasurementModelError(f"header {key}: {text!r} is not a gauge model; known: {', '.join(GAUGE_MODELS)}")
@@ -109,6 +116,7 @@ HEADER_KEYS: dict[str, tuple[str | None, Callable[[str, str], object], str]] = {
     "stroke_max_mm": ("stroke_max", _number_mm, "TCP stroke of the Max postures [mm]"),
     "stroke_min_mm": ("stroke_min", _number_mm, "TCP stroke of the Min postures [mm]"),
     "sigma_mm": ("sigma", _positive_mm, "std of one raw gauge reading's noise [mm], when known"),
+    "gauge_force_n": ("gauge_force", _newtons, "force of each gauge's spring on the leg [N]; only 0 (the rigid model)"),
     "protocol": (
         "protocol",
         _protocol,
@@ -132,6 +140,9 @@ class MeasurementModel:
         sigma: Std of one raw reading's noise [m] if known, else None.
         protocol: A general protocol (:class:`~orthoglide_pin.study.protocol.Protocol`) the
             readings follow instead of the paper's twelve; midline gauges only.
+        gauge_force: Force of each gauge's spring on its leg [N]. The readings' model is
+            rigid (weightless gauges): a non-zero force is refused until an elastostatic
+            gauge model predicts the deflection it causes.
     """
 
     gauge_model: str = "midline"
@@ -141,8 +152,14 @@ class MeasurementModel:
     stroke_min: float | None = None
     sigma: float | None = None
     protocol: Any = None
+    gauge_force: float = 0.0
 
     def __post_init__(self) -> None:
+        if self.gauge_force != 0.0:
+            raise MeasurementModelError(
+                f"gauge force {self.gauge_force:g} N: the readings' model is rigid (weightless gauges) and cannot predict "
+                "the legs' deflection under a gauge force; only gauge_force_n: 0 is supported"
+            )
         if self.protocol is not None:
             if self.gauge_model != "midline":
                 raise MeasurementModelError("protocols are modelled with midline gauges only (no bar_surface)")
