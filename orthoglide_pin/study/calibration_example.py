@@ -77,9 +77,10 @@ def run_example(base: Geometry, sigmas_mm: tuple[float, ...] = (0.0, 0.01), seed
     nominal = truth.nominal()
     maps: dict[object, AccuracyMap] = {"nominal": accuracy_map(actual, Machine(nominal), grid)}
     fits = {}
+    scratch = Machine(nominal)  # moved in place through the fits' geometries
     for sigma in sigmas_mm:
         readings = clean + sigma * 1e-3 * unit_noise
         for label, names in PARAMETER_SETS.items():
-            fit = fits[(sigma, label)] = identify_nonlinear(readings, names, start=nominal, tolerance=1e-12)
+            fit = fits[(sigma, label)] = identify_nonlinear(readings, names, start=nominal, tolerance=1e-12, machine=scratch)
             maps[(sigma, label)] = accuracy_map(actual, Machine(fit.geometry), grid)
     return ExampleStudy(truth, tuple(sigmas_mm), seed, fits, maps)
