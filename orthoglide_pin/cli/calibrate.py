@@ -229,7 +229,7 @@ def _print(report: dict, result, labels, unc) -> None:
     if len(names) > 1:
         _print_correlation(names, unc.correlation)
     if report["differences"]:
-        print("well-determined differences (correction, std):")
+        print("differences drho_i - dL_i (correction, std):")
         for c in report["differences"]:
             print(f"  {c['name']:20} {c['value_mm']:+9.4f} mm {c['std_mm']:8.4f} mm")
     short = len(names) > 6
@@ -256,6 +256,8 @@ def _print_correlation(names: list[str], correlation: np.ndarray) -> None:
             print(f"  {n:12}" + " ".join(f"{v:+10.3f}" for v in row))
         return
     strong = [(names[i], names[j], correlation[i, j]) for i in range(len(names)) for j in range(i) if abs(correlation[i, j]) >= 0.9]
-    print(f"correlation of the estimates: {len(strong)} pair(s) with |r| >= 0.9 (the whole matrix is in --json)")
-    for a, b, r in strong:
+    strong.sort(key=lambda pair: -abs(pair[2]))
+    shown = "" if len(strong) <= 10 else "; the 10 strongest shown"
+    print(f"correlation of the estimates: {len(strong)} pair(s) with |r| >= 0.9{shown} (the whole matrix is in --json)")
+    for a, b, r in strong[:10]:
         print(f"  {a} ~ {b}: {r:+.3f}")
