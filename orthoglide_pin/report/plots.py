@@ -136,3 +136,34 @@ def stiffness_map(x_mm, y_mm, values: np.ndarray, path: Path) -> Path:
     ax.set_aspect("equal")
     fig.colorbar(im, ax=ax, label="k_min [N/um]")
     return _save(fig, path)
+
+
+def design_std_bars(parameters, stds: dict[str, list[float]], path: Path) -> Path:
+    """Std of each parameter [mm or deg] per protocol (grouped bars, log scale)."""
+    fig, ax = plt.subplots(figsize=(7.0, 3.8))
+    width = 0.8 / max(len(stds), 1)
+    x = np.arange(len(parameters))
+    for k, (label, values) in enumerate(stds.items()):
+        ax.bar(x + (k - (len(stds) - 1) / 2) * width, values, width, label=label)
+    ax.set_xticks(x, parameters, rotation=30, fontsize=8)
+    ax.set_yscale("log")
+    ax.set_ylabel("std of the estimate [mm]")
+    ax.set_title("Std of each parameter: the paper's protocol against designed ones")
+    ax.legend(fontsize=8)
+    return _save(fig, path)
+
+
+def tcp_std_maps(x_mm, y_mm, maps: dict[str, np.ndarray], path: Path) -> Path:
+    """TCP std [mm] over the z = 0 slice of the workspace per protocol, one colour scale;
+    NaN (blank) where the actuators cannot reach; each title gives the map's largest value."""
+    fig, axes = plt.subplots(1, len(maps), figsize=(4.6 * len(maps), 4.0))
+    axes = np.atleast_1d(axes)
+    vmax = max(float(np.nanmax(v)) for v in maps.values())
+    for ax, (title, values) in zip(axes, maps.items()):
+        im = ax.pcolormesh(x_mm, y_mm, np.ma.masked_invalid(values), shading="auto", cmap="magma", vmin=0.0, vmax=vmax)
+        ax.set_xlabel("TCP x [mm]")
+        ax.set_ylabel("TCP y [mm]")
+        ax.set_title(f"{title}\nz = 0 slice, max {np.nanmax(values):.3g} mm", fontsize=9)
+        ax.set_aspect("equal")
+        fig.colorbar(im, ax=ax, label="TCP std [mm]")
+    return _save(fig, path)

@@ -27,6 +27,7 @@ from . import markdown as md
 from .section import ReportContext, Section
 from .sections import (
     calibration_accuracy,
+    experiment_design,
     geometry,
     monte_carlo,
     paper_figures,
@@ -54,6 +55,7 @@ SECTIONS = (
     paper_figures.section,
     calibration_accuracy.section,
     stiffness.section,
+    experiment_design.section,
     viewer.section,
 )
 

@@ -21,6 +21,9 @@ class ReportSettings:
         accuracy_grid: Targets per axis of the accuracy maps of the calibration example.
         stiffness_grid: Points per axis of the stiffness map (elastostatic model).
         stiffness_variations: Stiffness-ratio variations of the elastostatic comparison (1: the default only).
+        design_readings: Readings of the designed protocols compared with the paper's.
+        design_grid: Actuator values per axis of the designs' candidate postures.
+        design_restarts: Random restarts of each design's exchange.
     """
 
     samples: int = 20
@@ -32,9 +35,22 @@ class ReportSettings:
     accuracy_grid: int = 5
     stiffness_grid: int = 9
     stiffness_variations: int = 3
+    design_readings: tuple[int, ...] = (12, 24)
+    design_grid: int = 9
+    design_restarts: int = 3
 
 
 #: Reduced settings: the whole report in a few seconds (tests, ``orthoglide report --quick``).
 QUICK = ReportSettings(
-    samples=2, grid=2, workspace_grid=5, monte_carlo_trials=40, viewer=False, accuracy_grid=3, stiffness_grid=3, stiffness_variations=1
+    samples=2,
+    grid=2,
+    workspace_grid=5,
+    monte_carlo_trials=40,
+    viewer=False,
+    accuracy_grid=3,
+    stiffness_grid=3,
+    stiffness_variations=1,
+    design_readings=(8,),
+    design_grid=4,
+    design_restarts=0,
 )
