@@ -163,6 +163,7 @@ def build_scene(
     parameter: str | None = None,
     exaggerate: float = 5.0,
     frames_per_move: int = 12,
+    protocol=None,
 ) -> SceneInfo:
     """Draw the Orthoglide scene on ``vis`` (see the module docstring).
 
@@ -175,12 +176,17 @@ def build_scene(
             the sensitivity of the readings to, and the deformed mechanism.
         exaggerate: ``K``: the deformed mechanism adds ``K`` mm or ``K`` deg to the parameter.
         frames_per_move: Animation frames between two postures.
+        protocol: A measurement protocol (:class:`~orthoglide_pin.study.protocol.Protocol`):
+            its gauges are drawn where it puts them (at their fraction of the leg at Zero)
+            instead of the paper's six; not with ``parameter``.
 
     Raises:
         OrthoglideError: unknown posture or parameter, ``K <= 0``, a deformation the
             geometry refuses.
     """
     check_scene_arguments(geometry, posture, animate, parameter, exaggerate)
+    if protocol is not None and parameter is not None:
+        raise OrthoglideError("the sensitivity arrows are drawn for the paper's twelve readings: not with a protocol")
     scene = _Scene(vis)
     # Look at the workspace from the octant the three actuators come from.
     # (meshcat 0.3.2: the camera orbits the origin of /Cameras/default; its position is
@@ -220,16 +226,19 @@ def build_scene(
     tcp = frame_position(omodel, data, q, "tcp")
     scene.put("extras/tcp", mg.Sphere(0.006), mg.MeshLambertMaterial(color=0xFFD700), _translation(tcp))
 
-    # Gauges: at the leg midline's midpoint at Zero, measuring along the two other axes.
+    # Gauges: on the leg's midline at Zero (its middle, or the protocol's fraction), measuring across it.
     q_zero = solver.solve(commanded_actuators(geometry, "Zero")).q
     gauges = {}
-    for name in READINGS:
-        leg_axis, direction = reading_axes(name)
-        key = name[:2]
+    if protocol is None:
+        wanted = [(name[:2], *reading_axes(name), 0.5) for name in READINGS]
+    else:  # one per gauge of the protocol: (leg, fraction, direction)
+        wanted = [(f"{'xyz'[d]}{'xyz'[leg]}@{f:g}", leg, d, f) for leg, f, d in protocol.gauges]
+    for key, leg_axis, direction, fraction in wanted:
         if key in gauges:
             continue
         leg = "xyz"[leg_axis]
-        mid = 0.5 * sum(frame_positions(omodel, data, q_zero, f"{leg}_B", f"{leg}_C"))
+        B0, C0 = frame_positions(omodel, data, q_zero, f"{leg}_B", f"{leg}_C")
+        mid = B0 + fraction * (C0 - B0)
         e = np.eye(3)[direction]
         # Drawn where a real gauge touches: on the bar surface, the width-side gauge on
         # the outer bar (the model itself measures the midline, see gauges.py).

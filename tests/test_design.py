@@ -409,3 +409,19 @@ def test_beyond_the_six_offsets_that_translate_the_machine_are_out_of_reach(sens
     J = build_candidates(sensitivity, names, GaugeLimits(), grid=5).jacobian
     v = np.array([*t, 0.0, 0.0, 0.0, t[1], t[2], t[2], t[0], t[0], t[1]])  # drho, dL, offsets (mm per mm: SI works as is)
     assert np.linalg.norm(J @ v) < 1e-9 * np.linalg.norm(J) * np.linalg.norm(v)
+
+
+def test_view_draws_the_protocols_gauges_where_it_puts_them(designed):
+    from orthoglide_pin import viewer
+
+    with viewer.MeshcatServer() as server:
+        info = viewer.build_scene(server.vis, PROTOTYPE, posture="Zero", protocol=designed.protocol)
+    stems = {k: v for k, v in info.nodes.items() if k.startswith("orthoglide/extras/gauges/") and k.endswith("/stem")}
+    assert len(stems) == len(designed.protocol.gauges)
+    for leg, fraction, direction in designed.protocol.gauges:
+        stem = stems[f"orthoglide/extras/gauges/{'xyz'[direction]}{'xyz'[leg]}@{fraction:g}/stem"]
+        # B at Zero lies at L + r along the leg's axis, C at r: the gauge is (1 - f) L + r from the origin
+        assert stem[leg, 3] == pytest.approx((1 - fraction) * L + PROTOTYPE.r, abs=1e-9)
+    with pytest.raises(Exception, match="not with a protocol"):
+        with viewer.MeshcatServer() as server:
+            viewer.build_scene(server.vis, PROTOTYPE, posture="Zero", parameter="drho_x", protocol=designed.protocol)

@@ -19,6 +19,9 @@ def add_parser(subparsers) -> None:
     shown.add_argument("--animate", action="store_true", help="animate the experiment's posture sequence")
     parser.add_argument("--param", default=None, metavar="NAME", help="parameter whose sensitivity to show")
     parser.add_argument("--exaggerate", type=float, default=5.0, metavar="K", help="deformed mechanism: K mm or K deg added (default 5)")
+    parser.add_argument(
+        "--protocol", metavar="FILE.yaml", help="draw the gauges where this measurement protocol (orthoglide design) puts them"
+    )
     parser.add_argument("--html", metavar="FILE", help="write a self-contained static page instead of serving")
     parser.add_argument("--force", action="store_true", help="overwrite an existing --html file")
     parser.set_defaults(handler=run)
@@ -41,9 +44,22 @@ def run(args: argparse.Namespace) -> int:
     from ..viewer import MeshcatServer, build_scene, check_scene_arguments, static_page
 
     check_scene_arguments(geometry, args.posture, args.animate, args.param, args.exaggerate)
+    protocol = None
+    if args.protocol is not None:
+        from ..study.protocol import load_protocol
+
+        if args.param is not None:
+            raise OrthoglideError("--param draws the sensitivity of the paper's twelve readings: not with --protocol")
+        protocol = load_protocol(args.protocol, geometry)[0]
     with MeshcatServer() as server:
         info = build_scene(
-            server.vis, geometry, posture=args.posture, animate=args.animate, parameter=args.param, exaggerate=args.exaggerate
+            server.vis,
+            geometry,
+            posture=args.posture,
+            animate=args.animate,
+            parameter=args.param,
+            exaggerate=args.exaggerate,
+            protocol=protocol,
         )
         if info.arrow_caption:
             print(info.arrow_caption)
