@@ -22,7 +22,7 @@ import threading
 from collections.abc import Sequence
 
 from .. import __version__
-from ..errors import OrthoglideError
+from ..errors import ActuatorRangeError, ClosureError, OrthoglideError, UnreachableError
 
 #: The subcommand modules of this package, in ``--help`` order.
 COMMANDS = (
@@ -106,6 +106,15 @@ def _signals_stop_the_run():
             signal.signal(s, handler)
 
 
+def _one_line(exc: OrthoglideError, args: argparse.Namespace) -> str:
+    """The message on one line; a failure the geometry caused names the geometry file."""
+    message = " ".join(str(exc).split())
+    source = getattr(args, "geometry", None)
+    if source and isinstance(exc, (ActuatorRangeError, UnreachableError, ClosureError)) and str(source) not in message:
+        message = f"geometry {source}: {message}"
+    return message
+
+
 def _error(message: str, as_json: bool) -> None:
     if as_json:
         print(json.dumps({"error": message}), file=sys.stderr)
@@ -127,7 +136,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         with _signals_stop_the_run():
             return args.handler(args)
     except OrthoglideError as exc:
-        _error(" ".join(str(exc).split()), as_json)  # one line, whatever the message held
+        _error(_one_line(exc, args), as_json)
         return EXIT_FAILURE
     except BrokenPipeError:  # output piped into `head` and the like: not an error
         sys.stdout = open(os.devnull, "w")  # noqa: SIM115 - keep Python's exit flush quiet

@@ -67,7 +67,7 @@ def run(args: argparse.Namespace) -> int:
     from ..machine.gauges import READINGS
     from ..machine.geometry import parameter_unit, to_boundary
     from ..study.calibration_file import calibrated_geometry_text, check_writable, write_calibrated_geometry
-    from ..study.covariance import check_sigma
+    from ..study.covariance import check_sigma_mm
     from ..study.identifiability import scale_to_boundary_units
     from ..study.identification import identify_linear, identify_nonlinear
     from ..study.measurement_model import resolve_measurement
@@ -97,7 +97,7 @@ def run(args: argparse.Namespace) -> int:
     if combine is None:
         labels = measurement.names(geometry)  # a protocol's readings (header), else the paper's twelve
     sigma_mm, sigma_from = _sigma(args.sigma, measurement)
-    check_sigma(sigma_mm)
+    check_sigma_mm(sigma_mm, f"sigma ({sigma_from})")
     if args.method == "linear":
         if measurement.gauge_model != "midline":
             raise OrthoglideError("the linear method uses the midline reading Jacobian; fit bar_surface readings with --method nonlinear")

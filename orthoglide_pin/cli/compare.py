@@ -48,7 +48,15 @@ def run(args: argparse.Namespace) -> int:
         f"  TCP {s6['max_tcp_difference_mm']:.2e} mm, platform orientation {s6['max_orientation_error_mrad']:.2e} mrad, "
         f"closure residual {s6['max_closure_residual_mm']:.2e} mm, readings {s6['max_reading_difference_mm']:.2e} mm"
     )
+    if s6["unreachable_grid_points"]:
+        print(
+            f"  ({s6['unreachable_grid_points']} grid points of the actuator box have no assembly and were left out: "
+            "the reachable part of the box is compared)"
+        )
+    skipped = max((row["unreachable_grid_points"] for row in report["beyond_assumptions"]), default=0)
     print("\nOne error parameter beyond the paper's assumptions (full model minus PSS prediction):")
+    if skipped:
+        print(f"  (up to {skipped} grid points without assembly left out per row)")
     print(f"{'parameter':22} {'magnitude':>12} {'TCP [mm]':>10} {'orient. [mrad]':>14} {'closure [mm]':>12} {'readings [mm]':>13}")
     for row in report["beyond_assumptions"]:
         print(

@@ -28,12 +28,12 @@ def run(args: argparse.Namespace) -> int:
 
     from ..machine.gauges import READINGS
     from ..machine.geometry import SIX_PARAMETERS, parameter_unit
-    from ..study.covariance import check_sigma, gls_covariance, least_squares_covariance
+    from ..study.covariance import check_sigma_mm, gls_covariance, least_squares_covariance
     from ..study.identifiability import analyse, describe_direction, scale_to_boundary_units
     from ..study.sensitivity import ReadingSensitivity, analytic_jacobian, resolve_parameters
 
     geometry = geometry_from_args(args)
-    check_sigma(args.sigma)
+    check_sigma_mm(args.sigma, "--sigma")
     names = resolve_parameters(args.params)
     design, labels = None, READINGS
     if args.protocol is not None:

@@ -44,7 +44,7 @@ def run(args: argparse.Namespace) -> int:
     import numpy as np
 
     from ..machine.gauges import full_model_readings
-    from ..study.covariance import check_sigma, sample_reading_noise
+    from ..study.covariance import check_sigma_mm, sample_reading_noise
     from ..study.measurement_model import MeasurementModel
     from ..study.measurements import write_readings
 
@@ -52,7 +52,7 @@ def run(args: argparse.Namespace) -> int:
     if args.bar_radius is not None and not (np.isfinite(args.bar_radius) and args.bar_radius > 0):
         raise OrthoglideError(f"--bar-radius must be positive, got {args.bar_radius}")
     if args.sigma is not None:
-        check_sigma(args.sigma)
+        check_sigma_mm(args.sigma, "--sigma")
     protocol = None
     if args.protocol is not None:
         from ..study.protocol import load_protocol

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -24,6 +25,7 @@ from typing import Any
 import yaml
 
 from ..errors import GeometryError
+from ..numbers import PLAIN_NUMBER
 from .stiffness import DEFAULT_STIFFNESS, StiffnessModel, stiffness_from_dict, stiffness_to_dict
 
 LEGS = ("x", "y", "z")
@@ -104,8 +106,10 @@ class Geometry:
         for name in ("axis_tilt", "revolute_tilt"):
             for i, pair in enumerate(getattr(self, name)):
                 if max(abs(a) for a in pair) > MAX_ERROR_ANGLE:
+                    limit = math.degrees(MAX_ERROR_ANGLE)
                     raise GeometryError(
-                        f"{name} of leg {LEGS[i]} exceeds {math.degrees(MAX_ERROR_ANGLE):.0f} deg: {[math.degrees(a) for a in pair]} deg"
+                        f"{name} of leg {LEGS[i]} is [{', '.join(f'{math.degrees(a):.6g}' for a in pair)}] deg: "
+                        f"error angles must lie within +-{limit:g} deg (small defects)"
                     )
 
     # ---- derived quantities -------------------------------------------------
@@ -300,14 +304,76 @@ def load_geometry(path: str | Path) -> Geometry:
     """
     path = Path(path)
     try:
-        text = path.read_text()
+        raw = path.read_bytes()
     except OSError as exc:
         raise GeometryError(f"cannot read geometry file {path}: {exc.strerror}") from None
     try:
-        data = yaml.safe_load(text)
+        text = raw.decode("utf-8-sig")  # a byte-order mark (Windows editors) is accepted
+    except UnicodeDecodeError as exc:
+        raise GeometryError(f"{path}: not a UTF-8 text file (byte {raw[exc.start]:#04x} at offset {exc.start})") from None
+    try:
+        data = yaml.load(text, Loader=StrictLoader)  # noqa: S506 - a SafeLoader subclass
     except yaml.YAMLError as exc:
-        raise GeometryError(f"{path}: not valid YAML ({exc})") from None
+        raise GeometryError(f"{path}: {_yaml_problem(exc)}") from None
+    except RecursionError:
+        raise GeometryError(f"{path}: not valid YAML (nested too deeply)") from None
     return geometry_from_dict({} if data is None else data, source=str(path))
+
+
+# ---- a YAML loader without YAML 1.1's surprises ----------------------------
+_SPECIAL_FLOATS = (".inf", "+.inf", "-.inf", ".nan")
+
+
+class StrictLoader(yaml.SafeLoader):
+    """PyYAML's safe loader with duplicate keys refused and numbers read as written.
+
+    YAML 1.1 (PyYAML) lets the last of two equal keys win silently, reads ``5e-2`` as a
+    string, ``1_0`` as 10, ``010`` as 8 and ``1:30`` as 90. Here a duplicate key is an
+    error, ``5e-2`` is a number, and a number must be plain decimal (``010`` is 10).
+    """
+
+
+def _mapping_without_duplicates(loader: StrictLoader, node: yaml.MappingNode, deep: bool = False) -> dict:
+    loader.flatten_mapping(node)
+    seen: dict = {}
+    for key_node, _ in node.value:
+        key = loader.construct_object(key_node, deep=deep)
+        try:
+            first = seen.setdefault(key, key_node.start_mark.line + 1)
+        except TypeError:  # an unhashable key: the base class says so
+            break
+        if first != key_node.start_mark.line + 1:
+            raise yaml.constructor.ConstructorError(
+                None, None, f"key {key!r} appears twice (lines {first} and {key_node.start_mark.line + 1})", key_node.start_mark
+            )
+    return loader.construct_mapping(node, deep=deep)
+
+
+def _plain_number(loader: StrictLoader, node: yaml.ScalarNode) -> float | int:
+    text = str(loader.construct_scalar(node)).strip()
+    if text.lower() in _SPECIAL_FLOATS:
+        return loader.construct_yaml_float(node)
+    if not PLAIN_NUMBER.fullmatch(text):
+        raise yaml.constructor.ConstructorError(
+            None, None, f"{text!r} is not a plain decimal number (write e.g. 310.25, -5 or 5e-2)", node.start_mark
+        )
+    return int(text) if text.lstrip("+-").isdigit() else float(text)
+
+
+StrictLoader.add_constructor("tag:yaml.org,2002:map", _mapping_without_duplicates)
+StrictLoader.add_constructor("tag:yaml.org,2002:int", _plain_number)
+StrictLoader.add_constructor("tag:yaml.org,2002:float", _plain_number)
+StrictLoader.add_implicit_resolver(  # 5e-2, 5.0e2: numbers YAML 1.1 would read as strings
+    "tag:yaml.org,2002:float", re.compile(r"^[-+]?(?:\d+\.?\d*|\.\d+)[eE][-+]?\d+$"), list("-+0123456789.")
+)
+
+
+def _yaml_problem(exc: yaml.YAMLError) -> str:
+    """One line: where (line, column) and what."""
+    mark = getattr(exc, "problem_mark", None)
+    problem = getattr(exc, "problem", None) or str(exc)
+    where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark is not None else ""
+    return f"not valid YAML: {where}{problem}"
 
 
 def dump_geometry(geometry: Geometry) -> str:
@@ -323,9 +389,13 @@ def _clean(value: float) -> float:
 def _number(value: Any) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise TypeError(f"{value!r} is not a number")
-    if not math.isfinite(value):
+    try:
+        number = float(value)
+    except OverflowError:  # an integer beyond the float range
+        raise ValueError(f"{str(value)[:12]}... ({len(str(value))} digits) is not finite") from None
+    if not math.isfinite(number):
         raise ValueError(f"{value!r} is not finite")
-    return float(value)
+    return number
 
 
 def _sequence(value: Any, n: int) -> list[Any]:

@@ -15,6 +15,7 @@ from typing import NamedTuple
 import numpy as np
 import pinocchio as pin
 
+from ..errors import ActuatorRangeError, ClosureError, UnreachableError
 from .closure import ClosureResult, ClosureSolver
 from .geometry import Geometry
 from .model import OrthoglideModel
@@ -85,12 +86,20 @@ def solve_postures(
     solver: ClosureSolver | None = None,
     strict: bool = False,
 ) -> list[PostureSolution]:
-    """Solve the full model at each posture (commanded by the nominal geometry)."""
+    """Solve the full model at each posture (commanded by the nominal geometry).
+
+    Raises:
+        ActuatorRangeError, UnreachableError, ClosureError: naming the posture.
+    """
     solver = solver or ClosureSolver(OrthoglideModel.from_geometry(geometry))
     data = solver.omodel.model.createData()
     out = []
     for name in names:
-        rho = commanded_actuators(geometry, name)
-        result = solver.solve(rho, strict=strict)
+        try:
+            rho = commanded_actuators(geometry, name)
+            result = solver.solve(rho, strict=strict)
+        except (ActuatorRangeError, UnreachableError, ClosureError) as exc:
+            exc.args = (f"posture {name}: {exc}", *exc.args[1:])  # the same error, named
+            raise
         out.append(PostureSolution(name, rho, tcp_position(solver.omodel, data, result.q), result))
     return out

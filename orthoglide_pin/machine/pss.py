@@ -75,14 +75,26 @@ class PSSModel:
             raise ActuatorRangeError(f"actuator values must be finite, got {rho.tolist()} m", rho)
         bad = (rho < lo) | (rho > hi)
         if np.any(bad):
-            worst = np.atleast_2d(rho)[np.any(np.atleast_2d(bad), axis=-1)][0]
+            rows, flags = np.atleast_2d(rho), np.atleast_2d(bad)
+            k = int(np.flatnonzero(flags.any(axis=-1))[0])
             raise ActuatorRangeError(
-                f"actuator values {np.round(worst * 1e3, 6).tolist()} mm outside the limits "
-                f"[{(self.L + self.rho_min) * 1e3:.3f}, {(self.L + self.rho_max) * 1e3:.3f}] mm "
-                f"(L {self.rho_min * 1e3:+.1f} / {self.rho_max * 1e3:+.1f} mm)",
+                f"{'; '.join(self._out_of_range(rows[k], flags[k]))} "
+                f"(limits [{(self.L + self.rho_min) * 1e3:.3f}, {(self.L + self.rho_max) * 1e3:.3f}] mm = "
+                f"L {self.rho_min * 1e3:+.1f} / {self.rho_max * 1e3:+.1f} mm"
+                f"{'' if rows.shape[0] == 1 else f'; posture {k + 1} of {rows.shape[0]}'})",
                 rho,
             )
         return rho
+
+    def _out_of_range(self, rho: np.ndarray, bad: np.ndarray) -> list[str]:
+        """One phrase per actuator value outside the limits, with the excess (mm)."""
+        lo, hi = self.L + self.rho_min, self.L + self.rho_max
+        out = []
+        for leg, value, flagged in zip("xyz", rho.tolist(), bad.tolist()):
+            if flagged:
+                side, limit = ("above the upper", hi) if value > hi else ("below the lower", lo)
+                out.append(f"rho_{leg} = {value * 1e3:.6f} mm is {side} limit {limit * 1e3:.6f} mm by {abs(value - limit) * 1e3:.3g} mm")
+        return out
 
     def inverse_kinematics(self, p: np.ndarray, signs=(1, 1, 1), check_limits: bool = True) -> np.ndarray:
         """Eq. (3): actuator values ``rho`` for TCP positions ``p``.
@@ -137,6 +149,18 @@ class PSSModel:
         a = rho + np.asarray(self.drho)
         if np.any(np.abs(a) < 1e-12):
             raise UnreachableError("a carriage coordinate rho_i + drho_i is zero: eq. (4) is singular there")
+        A, B, C, disc = self._quadratic(a)
+        if np.any(disc < 0.0):
+            bad = disc < 0.0
+            where = "" if rho.ndim == 1 else f" (posture {int(np.flatnonzero(bad)[0]) + 1} of {len(rho)}; {int(bad.sum())} unassembled)"
+            raise UnreachableError(f"actuator values with no assembly: {_first_bad(rho, bad)} mm{where}")
+        # Stable form of the (-B - sqrt(disc)) / 2A root: t = 2C / (-B + sqrt(disc)).
+        sq = np.sqrt(disc)
+        t = np.where(B < 0.0, 2.0 * C / (-B + sq), (-B - sq) / (2.0 * A))
+        return a / 2.0 + (t[..., None] - np.square(self.leg_lengths) / 2.0) / a
+
+    def _quadratic(self, a: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Coefficients A, B, C of eq. (4)'s quadratic in t at carriage coordinates ``a``, and its discriminant."""
         L2 = np.square(self.leg_lengths)
         a2 = a * a
         pair = np.stack([a2[..., 1] * a2[..., 2], a2[..., 2] * a2[..., 0], a2[..., 0] * a2[..., 1]], axis=-1)
@@ -144,13 +168,25 @@ class PSSModel:
         A = pair.sum(axis=-1)
         B = prod - np.sum(L2 * pair, axis=-1)
         C = prod * (a2.sum(axis=-1) / 4.0 - L2.sum() / 2.0) + np.sum(L2 * L2 * pair, axis=-1) / 4.0
-        disc = B * B - 4.0 * A * C
-        if np.any(disc < 0.0):
-            raise UnreachableError(f"actuator values with no assembly: {_first_bad(rho, disc < 0.0)} mm")
-        # Stable form of the (-B - sqrt(disc)) / 2A root: t = 2C / (-B + sqrt(disc)).
-        sq = np.sqrt(disc)
-        t = np.where(B < 0.0, 2.0 * C / (-B + sq), (-B - sq) / (2.0 * A))
-        return a / 2.0 + (t[..., None] - L2 / 2.0) / a
+        return A, B, C, B * B - 4.0 * A * C
+
+    def assembles(self, rho: np.ndarray) -> np.ndarray:
+        """Whether the mechanism assembles at each posture (eq. 4 has a real root).
+
+        Args:
+            rho: Actuator values, shape (N, 3) or (3,) [m] (limits not checked).
+
+        Returns:
+            Booleans, shape (N,) or (): False where the discriminant is negative, a
+            carriage coordinate is zero, or a value is not finite.
+        """
+        rho = _as_points(rho, "rho", check_finite=False)
+        a = rho + np.asarray(self.drho)
+        finite = np.all(np.isfinite(a), axis=-1)
+        a = np.where(finite[..., None], a, 1.0)
+        with np.errstate(invalid="ignore", over="ignore"):
+            disc = self._quadratic(a)[3]
+        return finite & (disc >= 0.0) & np.all(np.abs(a) >= 1e-12, axis=-1)
 
     def _direct_kinematics_one(self, ax: float, ay: float, az: float) -> tuple[float, float, float]:
         # The same computation as the vectorised path, on Python floats: a single
@@ -214,6 +250,13 @@ def _as_points(x, name: str, check_finite: bool = True) -> np.ndarray:
 
 
 def _first_bad(x: np.ndarray, bad: np.ndarray) -> list[float]:
+    """The first row of ``x`` (one posture, or N x 3) flagged by ``bad``, in mm.
+
+    ``bad`` is one flag per posture (shape (N,) or ()) or one per coordinate (like ``x``).
+    """
     rows = np.atleast_2d(x)
-    mask = np.atleast_2d(bad).any(axis=-1)
-    return np.round(rows[mask][0] * 1e3, 6).tolist()
+    flags = np.asarray(bad, dtype=bool)
+    if flags.shape == np.shape(x):  # one flag per coordinate
+        flags = np.atleast_2d(flags).any(axis=-1)
+    flags = np.atleast_1d(flags)
+    return np.round(rows[int(np.flatnonzero(flags)[0])] * 1e3, 6).tolist()

@@ -22,7 +22,7 @@ import numpy as np
 
 from ..files import new_folder
 from ..machine.geometry import Geometry
-from ..study.covariance import check_sigma
+from ..study.covariance import check_sigma_mm
 from . import markdown as md
 from .section import ReportContext, Section
 from .sections import (
@@ -83,7 +83,7 @@ def write_report(
         OrthoglideError: existing folder without ``force``, a folder this package did not
             write (with ``force``), unwritable parent, bad sigma.
     """
-    check_sigma(sigma_mm)
+    check_sigma_mm(sigma_mm)
     with new_folder(out, force=force, kind="report") as folder:
         _build(folder, geometry, sigma_mm, settings, geometry_source, stream)
     return Path(out)

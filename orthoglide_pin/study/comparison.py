@@ -20,6 +20,7 @@ from typing import NamedTuple
 import numpy as np
 import pinocchio as pin
 
+from ..errors import UnreachableError
 from ..machine.gauges import pss_readings
 from ..machine.geometry import ERROR_PARAMETERS, PROTOTYPE, Geometry, from_boundary, parameter_unit
 from ..machine.machine import Machine
@@ -40,6 +41,27 @@ def workspace_samples(geometry: Geometry, grid: int = 3) -> np.ndarray:
     return np.vstack([box, postures])
 
 
+def reachable_samples(geometry: Geometry, grid: int = 3) -> tuple[np.ndarray, int]:
+    """:func:`workspace_samples` without the grid points where the mechanism does not assemble.
+
+    Returns:
+        The samples [m] (N x 3) and how many grid points were left out (no assembly in the
+        PSS model of ``geometry``: a corner of the actuator box out of reach of the legs).
+
+    Raises:
+        UnreachableError: a calibration posture does not assemble, or no grid point does.
+    """
+    samples = workspace_samples(geometry, grid)
+    ok = PSSModel.from_geometry(geometry).assembles(samples)
+    postures = ok[-len(POSTURES) :]
+    if not np.all(postures):
+        missing = [name for name, fine in zip(POSTURES, postures) if not fine]
+        raise UnreachableError(f"calibration posture(s) {', '.join(missing)} have no assembly for this geometry")
+    if not np.any(ok[: -len(POSTURES)]):
+        raise UnreachableError(f"no point of the {grid}^3 grid of the actuator box assembles for this geometry")
+    return samples[ok], int(np.count_nonzero(~ok))
+
+
 class Discrepancy(NamedTuple):
     """Full model minus PSS prediction over a set of postures (SI units).
 
@@ -49,6 +71,7 @@ class Discrepancy(NamedTuple):
         max_closure_residual_m: Largest closure residual of the full model [m].
         max_reading_difference_m: Largest change of a gauge reading [m].
         postures: Number of postures compared.
+        unreachable: Grid points left out because the mechanism does not assemble there.
     """
 
     max_tcp_difference_m: float
@@ -56,6 +79,7 @@ class Discrepancy(NamedTuple):
     max_closure_residual_m: float
     max_reading_difference_m: float
     postures: int
+    unreachable: int = 0
 
     def to_mm(self) -> dict:
         """The figures in boundary units (mm, mrad), as written by the CLI and the report."""
@@ -65,6 +89,7 @@ class Discrepancy(NamedTuple):
             "max_closure_residual_mm": self.max_closure_residual_m * 1e3,
             "max_reading_difference_mm": self.max_reading_difference_m * 1e3,
             "postures": self.postures,
+            "unreachable_grid_points": self.unreachable,
         }
 
 
@@ -82,7 +107,7 @@ def discrepancy(geometry: Geometry, grid: int = 3, pss_geometry: Geometry | None
     solver = machine.solver
     model, data = solver.model, solver.model.createData()
     tcp_id = solver.omodel.frame_id("tcp")
-    samples = workspace_samples(geometry, grid)
+    samples, unreachable = reachable_samples(geometry, grid)
     predicted = pss.direct_kinematics(samples)
     tcp_diff = angle = residual = 0.0
     q = None
@@ -96,7 +121,7 @@ def discrepancy(geometry: Geometry, grid: int = 3, pss_geometry: Geometry | None
         residual = max(residual, result.residual_m)
     readings = machine.readings().readings
     reading_diff = float(np.max(np.abs(readings - pss_readings(pss_geometry))))
-    return Discrepancy(tcp_diff, angle, residual, reading_diff, len(samples))
+    return Discrepancy(tcp_diff, angle, residual, reading_diff, len(samples), unreachable)
 
 
 def random_six_parameter_geometry(rng: np.random.Generator, base: Geometry = PROTOTYPE, scale_m: float = 0.005) -> Geometry:
@@ -122,6 +147,7 @@ def six_parameter_agreement(
         max(r.max_closure_residual_m for r in results),
         max(r.max_reading_difference_m for r in results),
         sum(r.postures for r in results),
+        sum(r.unreachable for r in results),
     )
 
 
@@ -143,6 +169,7 @@ class ErrorEffect(NamedTuple):
             "max_tcp_difference_mm": d.max_tcp_difference_m * 1e3,
             "max_orientation_error_mrad": d.max_orientation_error_rad * 1e3,
             "closure_residual_mm": d.max_closure_residual_m * 1e3,
+            "unreachable_grid_points": d.unreachable,
             "max_reading_change_mm": d.max_reading_difference_m * 1e3,
         }
 

@@ -26,6 +26,20 @@ def check_sigma(sigma: float) -> None:
         raise OrthoglideError(f"sigma must be a positive finite number, got {sigma!r}")
 
 
+#: Gauge noise std accepted at the boundary [mm]: from 1 nm to 1 mm. Outside, the
+#: numbers lose their meaning (a 1e300 mm std overflows, a 1e-300 mm one underflows the
+#: noise covariance to a singular matrix) long before they lose their physics.
+SIGMA_RANGE_MM = (1e-6, 1.0)
+
+
+def check_sigma_mm(sigma_mm: float, option: str = "sigma") -> None:
+    """Raise unless ``sigma_mm`` is a gauge noise std [mm] in :data:`SIGMA_RANGE_MM`."""
+    check_sigma(sigma_mm)
+    low, high = SIGMA_RANGE_MM
+    if not low <= sigma_mm <= high:
+        raise OrthoglideError(f"{option} = {sigma_mm:g} mm is outside the gauge noise range [{low:g}, {high:g}] mm")
+
+
 def _design(design: ExperimentDesign | None) -> ExperimentDesign:
     return design if design is not None else paper_design(PROTOTYPE)
 

@@ -17,7 +17,7 @@ from typing import NamedTuple
 import numpy as np
 import scipy.optimize
 
-from ..errors import OrthoglideError
+from ..errors import ActuatorRangeError, ClosureError, GeometryError, OrthoglideError, UnreachableError
 from ..machine.gauges import READINGS, ExperimentDesign, pss_readings, pss_readings_jacobian
 from ..machine.geometry import PROTOTYPE, SIX_PARAMETERS, Geometry
 from ..machine.machine import Machine
@@ -28,6 +28,10 @@ from .sensitivity import resolve_parameters
 
 class IdentifiabilityError(OrthoglideError):
     """The readings cannot identify the requested parameter set."""
+
+
+class IdentificationError(OrthoglideError):
+    """The fit cannot explain the readings with any valid geometry."""
 
 
 class IdentificationResult(NamedTuple):
@@ -82,10 +86,21 @@ def require_identifiable(jacobian_si: np.ndarray, names: tuple[str, ...]) -> Non
     """Raise :class:`IdentifiabilityError` if the Jacobian's columns are dependent."""
     info = analyse(scale_to_boundary_units(jacobian_si, names), names)
     if not info.identifiable:
-        combos = "; ".join(describe_direction(d, names) for d in info.unidentifiable_directions)
+        directions = info.unidentifiable_directions
+        shown = "; ".join(_short_direction(d, names) for d in directions[:2])
+        more = f" (and {len(directions) - 2} more)" if len(directions) > 2 else ""
+        listed = ", ".join(names) if len(names) <= 8 else f"{', '.join(names[:4])}, ... ({len(names)} parameters)"
         raise IdentifiabilityError(
-            f"the readings cannot identify {{{', '.join(names)}}}: rank {info.rank} < {len(names)}; unidentifiable combination(s): {combos}"
+            f"the readings cannot identify {{{listed}}}: rank {info.rank} < {len(names)}; unidentifiable combination(s): {shown}{more}"
         )
+
+
+def _short_direction(direction: np.ndarray, names: tuple[str, ...], terms: int = 6) -> str:
+    """:func:`describe_direction` of the ``terms`` largest components (``...`` for the rest)."""
+    v = np.asarray(direction, dtype=float)
+    keep = np.sort(np.argsort(-np.abs(v))[:terms])
+    text = describe_direction(v[keep], tuple(names[k] for k in keep))
+    return text + (" + ..." if np.count_nonzero(np.abs(v) > 1e-3) > terms else "")
 
 
 def _with_parameters(geometry: Geometry, names: tuple[str, ...], values: np.ndarray) -> Geometry:
@@ -192,7 +207,16 @@ def identify_nonlinear(
     def jac(theta: np.ndarray) -> np.ndarray:
         return S @ derivative(_with_parameters(start, names, theta))
 
-    fit = scipy.optimize.least_squares(residual, np.zeros(len(names)), jac=jac, method="lm", xtol=tolerance, ftol=tolerance, gtol=tolerance)
+    try:
+        fit = scipy.optimize.least_squares(
+            residual, np.zeros(len(names)), jac=jac, method="lm", xtol=tolerance, ftol=tolerance, gtol=tolerance
+        )
+    except (GeometryError, ActuatorRangeError, UnreachableError, ClosureError) as exc:
+        raise IdentificationError(
+            f"the fit left the machines the model can describe ({exc}): the readings are far from what the start "
+            f"geometry predicts (largest |reading - prediction| {np.max(np.abs(before)) * 1e3:.3g} mm); "
+            "check that the readings are differences in mm with the Zero posture, and their signs"
+        ) from None
     if not fit.success:
         raise OrthoglideError(f"nonlinear identification failed: {fit.message}")
     geometry = _with_parameters(start, names, fit.x)

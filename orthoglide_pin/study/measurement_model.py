@@ -39,6 +39,7 @@ from ..errors import OrthoglideError
 from ..machine.gauges import ExperimentDesign, bar_surface_readings, full_model_readings, paper_design
 from ..machine.geometry import Geometry
 from ..machine.machine import Machine
+from ..numbers import parse_decimal
 from .sensitivity import ReadingSensitivity, reading_sensitivity, resolve_parameters
 
 #: The gauge models a readings file may name.
@@ -62,11 +63,9 @@ def _positive_mm(key: str, text: str) -> float:
 
 def _number_mm(key: str, text: str) -> float:
     try:
-        value = float(text)
-    except ValueError:
-        raise MeasurementModelError(f"header {key}: {text!r} is not a number") from None
-    if not math.isfinite(value):
-        raise MeasurementModelError(f"header {key}: {text!r} is not finite")
+        value = parse_decimal(text)
+    except ValueError as exc:
+        raise MeasurementModelError(f"header {key}: {exc}") from None
     return value * 1e-3
 
 

@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import csv
 import io
-import math
 from pathlib import Path
 from typing import NamedTuple
 
@@ -30,6 +29,7 @@ import numpy as np
 from ..errors import OrthoglideError
 from ..files import write_text_atomically
 from ..machine.gauges import READINGS
+from ..numbers import parse_decimal
 from .measurement_model import MeasurementModel, parse_header
 
 HEADER = ("reading", "value_mm")
@@ -44,7 +44,10 @@ def parse_readings(text: str, source: str = "readings", names: tuple[str, ...] =
     lines = [line for line in text.splitlines() if line.strip() and not line.lstrip().startswith("#")]
     if not lines:
         raise MeasurementError(f"{source}: empty file")
-    rows = list(csv.reader(io.StringIO("\n".join(lines))))
+    try:
+        rows = list(csv.reader(io.StringIO("\n".join(lines))))
+    except csv.Error as exc:  # a NUL byte, ...
+        raise MeasurementError(f"{source}: not a CSV text file ({exc})") from None
     header = tuple(cell.strip() for cell in rows[0])
     if header != HEADER:
         raise MeasurementError(f"{source}: header must be 'reading,value_mm' (values in mm), got {','.join(header)!r}")
@@ -58,12 +61,9 @@ def parse_readings(text: str, source: str = "readings", names: tuple[str, ...] =
         if name in values:
             raise MeasurementError(f"{source}: reading {name!r} appears twice")
         try:
-            value = float(text_value)
-        except ValueError:
-            raise MeasurementError(f"{source}: reading {name!r}: {text_value!r} is not a number") from None
-        if not math.isfinite(value):
-            raise MeasurementError(f"{source}: reading {name!r} is {text_value} (not finite)")
-        values[name] = value
+            values[name] = parse_decimal(text_value)
+        except ValueError as exc:
+            raise MeasurementError(f"{source}: data line {number}: reading {name!r}: {exc} (value in mm)") from None
     missing = [n for n in names if n not in values]
     if missing:
         raise MeasurementError(f"{source}: missing reading(s) {_listing(missing)}")
@@ -83,7 +83,7 @@ def read_readings(path: str | Path) -> np.ndarray:
 
 def _read_text(path: Path) -> str:
     try:
-        return path.read_text(encoding="utf-8")
+        return path.read_text(encoding="utf-8-sig")  # a byte-order mark (Excel's UTF-8 CSV) is accepted
     except OSError as exc:
         raise MeasurementError(f"cannot read {path}: {exc.strerror}") from None
     except UnicodeDecodeError:

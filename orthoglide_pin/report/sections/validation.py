@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from ...errors import OrthoglideError
-from ...machine.geometry import Geometry, from_boundary
+from ...machine.geometry import MAX_ERROR_ANGLE, Geometry, from_boundary
 from ...machine.machine import Machine
 from ...machine.postures import tcp_position
 from ...machine.pss import PSSModel
@@ -43,12 +43,17 @@ def workspace_maps(geometry: Geometry, points: int, machine: Machine | None = No
         ``points x points`` array indexed ``[y, x]`` [mm], NaN outside the actuator limits.
     """
     xs = np.linspace(geometry.rho_min, geometry.rho_max, points)
-    tilted = geometry.with_parameter(MAP_TILT, geometry.parameter(MAP_TILT) + from_boundary(MAP_TILT, MAP_TILT_DEG))
+    # The extra tilt goes towards zero when adding it would pass the largest angle accepted.
+    current, step = geometry.parameter(MAP_TILT), from_boundary(MAP_TILT, MAP_TILT_DEG)
+    if abs(current + step) > MAX_ERROR_ANGLE:
+        step = -step
+    tilted = geometry.with_parameter(MAP_TILT, current + step)
+    tilted_title = f"with {MAP_TILT} {'+' if step > 0 else '-'} {MAP_TILT_DEG:g} deg"
     nominal = PSSModel.from_geometry(geometry.nominal())
     pss = PSSModel.from_geometry(geometry)
     maps = {}
     machine = machine or Machine(geometry)
-    for title, g in (("six parameters of this geometry", geometry), (f"with {MAP_TILT} + {MAP_TILT_DEG:g} deg", tilted)):
+    for title, g in (("six parameters of this geometry", geometry), (tilted_title, tilted)):
         machine.set_geometry(g)
         solver = machine.solver
         data = solver.omodel.model.createData()
@@ -92,7 +97,13 @@ def section(context: ReportContext, settings: ReportSettings) -> Section:
         f"Six parameters only ({s6['geometries']} geometries, {s6['postures']} postures, grid {settings.grid}^3 of the actuator box "
         f"plus the seven postures): the full model equals the PSS model to {s6['max_tcp_difference_mm']:.2g} mm (TCP), "
         f"{s6['max_orientation_error_mrad']:.2g} mrad (platform), {s6['max_reading_difference_mm']:.2g} mm (readings); "
-        f"largest closure residual {s6['max_closure_residual_mm']:.2g} mm.",
+        f"largest closure residual {s6['max_closure_residual_mm']:.2g} mm."
+        + (
+            f" {s6['unreachable_grid_points']} grid points of the actuator box have no assembly for these geometries "
+            "and were left out (the reachable part of the box is compared)."
+            if s6["unreachable_grid_points"]
+            else ""
+        ),
         "One error parameter beyond the paper's assumptions at a time (full model minus PSS prediction), at 0.1 mm or 0.1 deg:",
         md.table(EFFECT_HEADER, rows),
         md.image(figure, "Full-vs-PSS TCP difference over the z = 0 slice of the workspace (nominal commands), log10 mm"),
