@@ -19,10 +19,12 @@ def parse_decimal(text: str) -> float:
     """The value of a plain decimal number.
 
     Raises:
-        ValueError: ``text`` is not a plain decimal number, or its value is not finite
-            (``1e999``).
+        ValueError: ``text`` is not a plain decimal number, or not finite (``nan``,
+            ``inf``, ``1e999``).
     """
     stripped = text.strip()
+    if stripped.lower().lstrip("+-") in ("nan", "inf", "infinity"):
+        raise ValueError(f"{text!r} is not finite")
     if not PLAIN_NUMBER.fullmatch(stripped):
         raise ValueError(f"{text!r} is not a number (write e.g. 0.125, -5 or 5e-2)")
     value = float(stripped)

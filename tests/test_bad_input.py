@@ -225,5 +225,5 @@ def test_a_geometry_at_the_angle_limit_works_in_the_workspace_maps():
 def test_an_angle_past_the_limit_says_what_is_allowed(tmp_path):
     path = tmp_path / "g.yaml"
     path.write_text("axis_tilt_deg: [[10.5, 0], [0, 0], [0, 0]]\n")
-    with pytest.raises(GeometryError, match=r"axis_tilt of leg x is \[10\.5, 0\] deg: error angles must lie within \+-10 deg"):
+    with pytest.raises(GeometryError, match=r"axis_tilt of leg x is \[10\.5, 0\] deg: exceeds the accepted \+-10 deg"):
         load_geometry(path)

@@ -109,7 +109,7 @@ class Geometry:
                     limit = math.degrees(MAX_ERROR_ANGLE)
                     raise GeometryError(
                         f"{name} of leg {LEGS[i]} is [{', '.join(f'{math.degrees(a):.6g}' for a in pair)}] deg: "
-                        f"error angles must lie within +-{limit:g} deg (small defects)"
+                        f"exceeds the accepted +-{limit:g} deg (error angles are small defects)"
                     )
 
     # ---- derived quantities -------------------------------------------------

@@ -79,7 +79,7 @@ class PSSModel:
             k = int(np.flatnonzero(flags.any(axis=-1))[0])
             raise ActuatorRangeError(
                 f"{'; '.join(self._out_of_range(rows[k], flags[k]))} "
-                f"(limits [{(self.L + self.rho_min) * 1e3:.3f}, {(self.L + self.rho_max) * 1e3:.3f}] mm = "
+                f"(outside the limits [{(self.L + self.rho_min) * 1e3:.3f}, {(self.L + self.rho_max) * 1e3:.3f}] mm = "
                 f"L {self.rho_min * 1e3:+.1f} / {self.rho_max * 1e3:+.1f} mm"
                 f"{'' if rows.shape[0] == 1 else f'; posture {k + 1} of {rows.shape[0]}'})",
                 rho,
