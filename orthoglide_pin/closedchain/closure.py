@@ -219,8 +219,12 @@ class LoopClosureSolver:
                 step = np.linalg.lstsq(Jp, r, rcond=1e-10)[0]
             step = -step
             step_norm = math.sqrt(float(step @ step))
-            # Stationary least-squares closure: the gradient vanishes (to rounding).
+            # Stationary least-squares closure: the gradient vanishes (to rounding). The
+            # last, tiny step is still taken: an exact closure one rounding step away is exact.
             if math.sqrt(float(gradient @ gradient)) <= 1e-13 * (1.0 + residual) or step_norm < STEP_TOLERANCE:
+                q, r, residual = self._last_step(q, r, residual, step)
+                if residual < self.tolerance:
+                    return self._result(q, r, residual, iteration + 1, True)
                 return self._least_squares(q, r, residual, iteration, strict)
             q, r, residual, step_norm = self._line_search(q, residual, step, step_norm)
             # Gauss-Newton on a non-zero residual converges linearly: at the observed rate,
@@ -235,6 +239,15 @@ class LoopClosureSolver:
             residual,
             self.tolerance,
         )
+
+    def _last_step(self, q: np.ndarray, r: np.ndarray, residual: float, step: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+        # The better of q and q + step; leaves the constraint data at the returned q.
+        trial = self._moved(q.copy(), step)
+        trial_r = self.residual(trial)
+        trial_residual = math.sqrt(float(trial_r @ trial_r))
+        if trial_residual < residual:
+            return trial, trial_r, trial_residual
+        return q, self.residual(q), residual
 
     def _line_search(
         self, q: np.ndarray, residual: float, step: np.ndarray, step_norm: float

@@ -28,6 +28,10 @@ from .model import OrthoglideModel
 from .pss import PSSModel
 
 
+class AssemblyModeError(ClosureError):
+    """A closure that converged to another assembly mode than the prototype's."""
+
+
 class ClosureSolver(LoopClosureSolver):
     """Solves the loop closures of an :class:`OrthoglideModel` at actuator values.
 
@@ -53,6 +57,7 @@ class ClosureSolver(LoopClosureSolver):
         self._given_angle_weight = angle_weight
         self._guess = pin.neutral(self.model)  # zeros, and an identity free-flyer root
         self._leg_base = [int(k) for k in omodel.actuated]
+        self._tcp_frame = omodel.frame_id("tcp") if omodel.geometry is not None else None
         self.geometry_changed()
 
     def geometry_changed(self) -> None:
@@ -117,6 +122,8 @@ class ClosureSolver(LoopClosureSolver):
             UnreachableError: values with no assembly (from the PSS warm start).
             ClosureError: no convergence within the iteration cap, or (strict) an
                 inexact least-squares closure; carries the residual.
+            AssemblyModeError: the closure (from ``q0``) is in another assembly mode
+                than the prototype's.
         """
         rho = np.asarray(rho, dtype=float)
         if rho.shape != (3,):
@@ -127,7 +134,28 @@ class ClosureSolver(LoopClosureSolver):
             self.pss.check_actuators(rho)
         q = self.initial_guess(rho) if q0 is None else np.array(q0, dtype=float)
         q[self.omodel.actuated] = rho - self.omodel.geometry.L if self.omodel.geometry is not None else rho
-        return self.solve_configuration(q, strict=strict)
+        result = self.solve_configuration(q, strict=strict)
+        if self.pss is not None:
+            self._check_assembly_mode(rho, result)
+        return result
+
+    def _check_assembly_mode(self, rho: np.ndarray, result: ClosureResult) -> None:
+        """Raise :class:`AssemblyModeError` if the closure is nearer the PSS model's other mode.
+
+        The error parameters move the TCP by millimetres; the other assembly mode is
+        hundreds of millimetres away, so the nearer of the two PSS roots tells the mode.
+        """
+        pin.forwardKinematics(self.model, self.data, result.q)
+        tcp = pin.updateFramePlacement(self.model, self.data, self._tcp_frame).translation
+        ours, other = self.pss.assembly_modes(rho)
+        to_ours, to_other = float(np.linalg.norm(tcp - ours)), float(np.linalg.norm(tcp - other))
+        if to_other < to_ours:
+            raise AssemblyModeError(
+                f"the closure converged to the other assembly mode (TCP {to_ours * 1e3:.3g} mm from the prototype's mode, "
+                f"{to_other * 1e3:.3g} mm from the other): start nearer, or leave out q0 for the PSS warm start",
+                result.residual_m,
+                self.tolerance,
+            )
 
     def solve_configuration(self, q0: np.ndarray, strict: bool = False) -> ClosureResult:
         """Close all loops, keeping the actuated joints of ``q0`` and moving the others.
@@ -142,4 +170,4 @@ class ClosureSolver(LoopClosureSolver):
         return self.close(q0, strict=strict)
 
 
-__all__ = ["EXACT_TOLERANCE", "STEP_TOLERANCE", "ClosureResult", "ClosureSolver"]
+__all__ = ["EXACT_TOLERANCE", "STEP_TOLERANCE", "AssemblyModeError", "ClosureResult", "ClosureSolver"]

@@ -170,6 +170,24 @@ class PSSModel:
         C = prod * (a2.sum(axis=-1) / 4.0 - L2.sum() / 2.0) + np.sum(L2 * L2 * pair, axis=-1) / 4.0
         return A, B, C, B * B - 4.0 * A * C
 
+    def assembly_modes(self, rho: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The two TCP positions of eq. (4) at one posture: the prototype's mode, then the other.
+
+        The roots of the quadratic in ``t`` add up to ``-B / A``: the other mode's ``t``
+        is ``-B / A - t`` (at Zero its TCP is ``(2L/3, 2L/3, 2L/3)``).
+
+        Args:
+            rho: Actuator values (3,) [m] (limits not checked).
+
+        Raises:
+            UnreachableError: no assembly at ``rho``.
+        """
+        ours = self.direct_kinematics(rho, check_limits=False)
+        a = np.asarray(rho, dtype=float) + np.asarray(self.drho)
+        A, B, _, _ = self._quadratic(a)
+        t_other = float(-B / A) - float(ours @ ours) / 2.0
+        return ours, a / 2.0 + (t_other - np.square(self.leg_lengths) / 2.0) / a
+
     def assembles(self, rho: np.ndarray) -> np.ndarray:
         """Whether the mechanism assembles at each posture (eq. 4 has a real root).
 
