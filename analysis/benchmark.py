@@ -17,7 +17,10 @@ measured in the same process. Nothing here is asserted by a test.
   least-squares closure of the same postures; and the Cartesian stiffness matrix of the
   platform per posture;
 * ``orthoglide design`` for 12 readings, and its exchange step with rank-one updates
-  against the direct covariance formula (same start, same optimum).
+  against the direct covariance formula (same start, same optimum);
+* the start of ``orthoglide --help`` and ``orthoglide postures``: the import time that
+  ``python -X importtime`` reports (sum of the self times, best of the repeats), against
+  importing only what they cannot do without (argparse; numpy and Pinocchio).
 
 Usage: ``python -m analysis.benchmark [--geometries N] [--json]``
 """
@@ -28,7 +31,11 @@ import argparse
 import json
 import os
 import platform
+import re
+import subprocess
+import sys
 import time
+from pathlib import Path
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # one core, as the figures claim
 
@@ -216,6 +223,27 @@ def time_design(readings: int = 12) -> dict:
     }
 
 
+def import_time(argv: tuple[str, ...], repeat: int) -> float:
+    """Import time [s] of ``python -X importtime ARGV`` (sum of the self times), best of ``repeat`` runs."""
+    root = Path(__file__).resolve().parents[1]
+    env = {**os.environ, "PYTHONPATH": str(root)}
+    best = float("inf")
+    for _ in range(max(repeat, 1)):
+        done = subprocess.run([sys.executable, "-X", "importtime", *argv], capture_output=True, text=True, cwd=root, env=env, check=True)
+        best = min(best, sum(int(t) for t in re.findall(r"import time:\s+(\d+) \|", done.stderr)) * 1e-6)
+    return best
+
+
+def time_start(repeat: int) -> dict:
+    """Import times [s] of ``orthoglide --help`` and ``orthoglide postures`` and of their floors."""
+    return {
+        "help": import_time(("-m", "orthoglide_pin", "--help"), repeat),
+        "help_floor": import_time(("-c", "import argparse"), repeat),
+        "postures": import_time(("-m", "orthoglide_pin", "postures"), repeat),
+        "postures_floor": import_time(("-c", "import numpy, pinocchio"), repeat),
+    }
+
+
 def run(geometries: int = 20, repeat: int = 5, seed: int = 0, quiet: bool = True) -> dict:
     rng = np.random.default_rng(seed)
     six = _cases(random_geometries(rng, geometries, errors=False))
@@ -229,6 +257,7 @@ def run(geometries: int = 20, repeat: int = 5, seed: int = 0, quiet: bool = True
     sens = time_sensitivity(six[0][0].omodel.geometry)
     elastic = time_elastostatic(err, repeat)
     design = time_design()
+    start = time_start(repeat)
     rows = [
         {"what": "closure, six-parameter geometries (package)", "value": rate_six, "unit": "solves/s", "note": f"{it_six:.2f} iterations"},
         {
@@ -293,6 +322,19 @@ def run(geometries: int = 20, repeat: int = 5, seed: int = 0, quiet: bool = True
             "unit": "s",
             "note": f"{design['exchange_direct_s'] / design['exchange_s']:.1f}x faster than the direct formula "
             f"({design['exchange_direct_s']:.2f} s); same optimum: {design['same_value']}",
+        },
+        {
+            "what": "orthoglide --help, import time (python -X importtime; target < 0.3 s)",
+            "value": start["help"],
+            "unit": "s",
+            "note": f"{start['help'] / start['help_floor']:.1f}x importing argparse alone ({start['help_floor']:.3f} s)",
+        },
+        {
+            "what": "orthoglide postures, import time (python -X importtime; target < 0.3 s)",
+            "value": start["postures"],
+            "unit": "s",
+            "note": f"{start['postures'] / start['postures_floor']:.2f}x importing numpy and pinocchio alone "
+            f"({start['postures_floor']:.3f} s)",
         },
     ]
     result = {"machine": machine(), "geometries": geometries, "postures_per_geometry": len(POSTURES), "rows": rows}
