@@ -359,11 +359,11 @@ def format_table(result: dict) -> str:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--geometries", type=int, default=20)
-    parser.add_argument("--repeat", type=int, default=5)
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--json", action="store_true")
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0], formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    parser.add_argument("--geometries", type=int, default=20, help="random geometries per timed case")
+    parser.add_argument("--repeat", type=int, default=5, help="repeats of each timing (the best is kept)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the random geometries")
+    parser.add_argument("--json", action="store_true", help="print one JSON object (times in s, ratios)")
     args = parser.parse_args(argv)
     result = run(args.geometries, args.repeat, args.seed, quiet=args.json)
     if args.json:

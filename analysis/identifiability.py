@@ -135,10 +135,10 @@ def run(sigma_mm: float = 0.01, budget: int = 9, geometry: Geometry = PROTOTYPE,
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0], formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     parser.add_argument("--sigma", type=float, default=0.01, help="gauge noise std [mm]")
-    parser.add_argument("--budget", type=int, default=9, help="postures chosen by the greedy design")
-    parser.add_argument("--json", action="store_true")
+    parser.add_argument("--budget", type=int, default=9, help="postures chosen by the greedy D-optimal design")
+    parser.add_argument("--json", action="store_true", help="print one JSON object (lengths in mm)")
     args = parser.parse_args(argv)
     result = run(args.sigma, args.budget, quiet=args.json)
     if args.json:

@@ -62,11 +62,11 @@ def run(samples: int = 20, grid: int = 3, seed: int = 0, geometry: Geometry = PR
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--samples", type=int, default=20)
-    parser.add_argument("--grid", type=int, default=3)
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--json", action="store_true")
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0], formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    parser.add_argument("--samples", type=int, default=20, help="random six-parameter geometries")
+    parser.add_argument("--grid", type=int, default=3, help="actuator values per axis of the workspace grid")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the random geometries")
+    parser.add_argument("--json", action="store_true", help="print one JSON object (lengths in mm)")
     args = parser.parse_args(argv)
     result = run(args.samples, args.grid, args.seed, quiet=args.json)
     if args.json:

@@ -178,18 +178,18 @@ def run(
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--trials", type=int, default=200)
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0], formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    parser.add_argument("--trials", type=int, default=200, help="simulated noisy experiments")
     parser.add_argument("--sigma", type=float, default=0.01, help="gauge noise std [mm]")
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--seed", type=int, default=0, help="seed of the noise")
     parser.add_argument("--jobs", type=int, default=1, help="worker processes (joblib)")
     parser.add_argument("--chunk", type=int, default=CHUNK, help="trials per chunk (one machine and one stacked fit each)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     parser.add_argument("--tilt-deg", type=float, default=0.0, help="unmodelled actuator tilts, uniform +- [deg]")
     parser.add_argument("--fixed-tilt-deg", type=float, default=0.0, help="unmodelled tilt of every actuator axis [deg]")
     parser.add_argument("--offset-mm", type=float, default=0.0, help="unmodelled axis offsets, uniform +- [mm]")
-    parser.add_argument("--method", choices=("linear", "nonlinear"), default="nonlinear")
-    parser.add_argument("--json", action="store_true")
+    parser.add_argument("--method", choices=("linear", "nonlinear"), default="nonlinear", help="identification method")
+    parser.add_argument("--json", action="store_true", help="print one JSON object (lengths in mm)")
     args = parser.parse_args(argv)
     for name, value, least in (("--trials", args.trials, 2), ("--jobs", args.jobs, 1), ("--chunk", args.chunk, 1)):
         if value < least:

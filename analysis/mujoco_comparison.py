@@ -104,7 +104,7 @@ def run(
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0], formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     parser.add_argument("--duration", type=float, default=3.0, help="simulated time per case [s]")
     parser.add_argument("--json", action="store_true", help="print the rows as JSON (lengths in mm)")
     args = parser.parse_args(argv)

@@ -15,7 +15,7 @@ def add_parser(subparsers) -> None:
     parser.add_argument("--actual", metavar="ACTUAL.yaml", help="geometry of the machine (default: the built-in prototype)")
     parser.add_argument("--model", metavar="MODEL.yaml", help="geometry the controller uses (default: the built-in prototype)")
     parser.add_argument("--grid", type=int, default=7, metavar="N", help="N^3 targets on the cube [rho_min, rho_max]^3 (default 7)")
-    parser.add_argument("--plot", metavar="FILE.png", help="write a picture of the map (slices of |error|)")
+    parser.add_argument("--plot", metavar="FILE.png", help="write a picture of the map (slices of |error|; default: none)")
     parser.add_argument("--force", action="store_true", help="overwrite an existing --plot file")
     parser.add_argument("--json", action="store_true", help="print one JSON object (lengths in mm)")
     parser.set_defaults(handler=run)

@@ -29,9 +29,14 @@ def add_parser(subparsers) -> None:
     parser = subparsers.add_parser("calibrate", help="identify parameters from twelve readings, with their std")
     source = parser.add_mutually_exclusive_group(required=True)
     source.add_argument(
-        "readings", nargs="?", metavar="READINGS.csv", help="readings file (reading,value_mm; header: docs/readings-files.md)"
+        "readings",
+        nargs="?",
+        metavar="READINGS.csv",
+        help="readings file (reading,value_mm; header: docs/readings-files.md; this or --paper-experiment is required)",
     )
-    source.add_argument("--paper-experiment", type=int, metavar="N", help="use the paper's experiment 1, 2 or 3")
+    source.add_argument(
+        "--paper-experiment", type=int, metavar="N", help="use the paper's experiment 1, 2 or 3 (this or READINGS.csv is required)"
+    )
     add_geometry(parser)
     parser.add_argument("--params", default="all", metavar="SET", help="all (default), rho, L, extended, or a comma list")
     parser.add_argument("--method", choices=("linear", "nonlinear"), default="nonlinear", help="default: nonlinear")
@@ -55,7 +60,9 @@ def add_parser(subparsers) -> None:
     parser.add_argument(
         "--gauge-fraction", type=float, default=None, metavar="F", help="gauge position along the leg, 0..1 (default: the file's, else 0.5)"
     )
-    parser.add_argument("--write-geometry", metavar="FILE.yaml", help="write the calibrated geometry (absolute values, mm/deg)")
+    parser.add_argument(
+        "--write-geometry", metavar="FILE.yaml", help="write the calibrated geometry (absolute values, mm/deg; default: none)"
+    )
     parser.add_argument("--force", action="store_true", help="overwrite an existing --write-geometry file")
     parser.add_argument("--json", action="store_true", help="print one JSON object (lengths in mm)")
     parser.set_defaults(handler=run)

@@ -35,3 +35,40 @@ def mm(x) -> list[float]:
     import numpy as np
 
     return [float(v) * 1e3 for v in np.atleast_1d(x)]
+
+
+#: Widest line the CLI's tables use; wider tables switch to the long format.
+TABLE_WIDTH = 100
+
+
+def matrix_lines(corner: str, row_names, column_names, values, digits: int = 5, unit: str = "") -> list[str]:
+    """A matrix as text: one row per row name if it fits :data:`TABLE_WIDTH` columns,
+    else the long format (one line per row and column). Names are never cut.
+
+    Args:
+        corner: Heading of the row names (e.g. ``"reading"``).
+        row_names, column_names: Labels of the rows and columns (full names).
+        values: The matrix (rows x columns).
+        digits: Decimals of each value.
+        unit: Unit of the values, for the long format's value heading.
+    """
+    rows, columns = [str(n) for n in row_names], [str(n) for n in column_names]
+    first = max(len(corner), *(len(r) for r in rows))
+    width = max(digits + 6, *(len(c) for c in columns))
+    if first + (width + 1) * len(columns) <= TABLE_WIDTH:
+        out = [f"{corner:{first}} " + " ".join(f"{c:>{width}}" for c in columns)]
+        out += [f"{r:{first}} " + " ".join(fixed(float(v), width, digits) for v in line) for r, line in zip(rows, values)]
+        return out
+    name = max(len("parameter"), *(len(c) for c in columns))
+    heading = f"value [{unit}]" if unit else "value"
+    out = [f"{corner:{first}} {'parameter':{name}} {heading:>{max(len(heading), digits + 6)}}"]
+    for r, line in zip(rows, values):
+        out += [f"{r:{first}} {c:{name}} {fixed(float(v), max(len(heading), digits + 6), digits)}" for c, v in zip(columns, line)]
+    return out
+
+
+def wrapped(text: str, indent: str = "  ") -> str:
+    """``text`` wrapped to :data:`TABLE_WIDTH` columns (continuation lines indented)."""
+    import textwrap
+
+    return textwrap.fill(text, TABLE_WIDTH, subsequent_indent=indent, break_long_words=False, break_on_hyphens=False)

@@ -16,7 +16,7 @@ def add_parser(subparsers) -> None:
     parser.add_argument("--samples", type=int, default=20, metavar="N", help="random six-parameter draws (default 20)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the draws (default 0)")
     parser.add_argument("--grid", type=int, default=3, metavar="G", help="actuator grid values per axis (default 3)")
-    parser.add_argument("--params", default=None, help="comma list of error parameters (default: all of them)")
+    parser.add_argument("--params", default=None, metavar="LIST", help="comma list of error parameters (default: all of them)")
     parser.add_argument("--json", action="store_true", help="print one JSON object (lengths in mm)")
     parser.set_defaults(handler=run)
 

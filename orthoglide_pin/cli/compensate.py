@@ -15,9 +15,16 @@ def add_parser(subparsers) -> None:
     parser = subparsers.add_parser("compensate", help="actuator commands for target TCPs by the full model of a (calibrated) geometry")
     add_geometry(parser)
     where = parser.add_mutually_exclusive_group(required=True)
-    where.add_argument("--targets", metavar="FILE.csv", help="target TCPs, CSV with the header x_mm,y_mm,z_mm")
-    where.add_argument("--grid", type=int, metavar="N", help="N^3 targets on the cube [rho_min, rho_max]^3 (those inside the workspace)")
-    parser.add_argument("--out", metavar="FILE.csv", help="write the commands as CSV (mm)")
+    where.add_argument(
+        "--targets", metavar="FILE.csv", help="target TCPs [mm], CSV with the header x_mm,y_mm,z_mm (this or --grid is required)"
+    )
+    where.add_argument(
+        "--grid",
+        type=int,
+        metavar="N",
+        help="N^3 targets on the cube [rho_min, rho_max]^3 (those inside the workspace; this or --targets is required)",
+    )
+    parser.add_argument("--out", metavar="FILE.csv", help="write the commands as CSV (mm; default: print only)")
     parser.add_argument("--force", action="store_true", help="overwrite an existing --out file")
     parser.add_argument("--json", action="store_true", help="print one JSON object (lengths in mm)")
     parser.set_defaults(handler=run)

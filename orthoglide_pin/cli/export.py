@@ -15,7 +15,7 @@ def add_parser(subparsers) -> None:
         "--format", choices=("mjcf", "urdf"), required=True, help="mjcf: MuJoCo's format, loops as equalities; urdf: tree + sidecar"
     )
     add_geometry(parser)
-    parser.add_argument("--out", metavar="DIR", required=True, help="folder to write into")
+    parser.add_argument("--out", metavar="DIR", required=True, help="folder to write into (required)")
     parser.add_argument("--force", action="store_true", help="overwrite existing files")
     parser.set_defaults(handler=run)
 

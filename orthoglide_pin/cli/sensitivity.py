@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from .common import add_geometry, fixed, geometry_from_args
+from .common import add_geometry, geometry_from_args, matrix_lines, wrapped
 
 
 def add_parser(subparsers) -> None:
@@ -81,12 +81,10 @@ def run(args: argparse.Namespace) -> int:
         print(json.dumps(report, allow_nan=False))
         return 0
     print(f"Reading Jacobian of the full model [mm per mm or per deg], {len(names)} parameter(s)")
-    print("reading " + " ".join(f"{n[:11]:>11}" for n in names))
-    for name, row in zip(labels, J):
-        print(f"{name:7} " + " ".join(fixed(v, 11, 5) for v in row))
+    print("\n".join(matrix_lines("reading", labels, names, J, digits=5, unit="mm per mm or deg")))
     if analytic is not None:
         print(f"eq. (11) analytic Jacobian: largest difference from the full model {report['max_difference_full_vs_analytic']:.2e}")
-    print(f"rank {info.rank} of {len(names)}; singular values " + " ".join(f"{v:.4g}" for v in info.singular_values))
+    print(wrapped(f"rank {info.rank} of {len(names)}; singular values " + " ".join(f"{v:.4g}" for v in info.singular_values)))
     if info.identifiable:
         print(
             f"condition number {info.condition_number:.4g} (mm/mm, mm/deg scaling), {info.condition_number_normalised:.4g} (unit columns)"
@@ -98,5 +96,5 @@ def run(args: argparse.Namespace) -> int:
     else:
         print("not identifiable; unidentifiable directions:")
         for text in report["unidentifiable_directions"]:
-            print(f"  {text}")
+            print(wrapped(f"  {text}", indent="      "))
     return 0

@@ -15,7 +15,7 @@ def add_parser(subparsers) -> None:
     add_geometry(parser)
     parser.add_argument("--sigma", type=float, default=None, metavar="MM", help="gauge noise std [mm] (default: none)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the noise (default 0)")
-    parser.add_argument("--out", required=True, metavar="FILE.csv", help="readings file to write (reading,value_mm)")
+    parser.add_argument("--out", required=True, metavar="FILE.csv", help="readings file to write (reading,value_mm; required)")
     parser.add_argument("--force", action="store_true", help="overwrite an existing file")
     parser.add_argument(
         "--bar-radius",

@@ -12,7 +12,7 @@ def add_parser(subparsers) -> None:
     """Register the ``urdf`` subcommand."""
     parser = subparsers.add_parser("urdf", help="write the URDF and its loop-closure sidecar for a geometry")
     add_geometry(parser)
-    parser.add_argument("--out", metavar="DIR", required=True, help="folder to write orthoglide.urdf/.yaml into")
+    parser.add_argument("--out", metavar="DIR", required=True, help="folder to write orthoglide.urdf/.yaml into (required)")
     parser.add_argument("--force", action="store_true", help="overwrite existing files")
     parser.set_defaults(handler=run)
 

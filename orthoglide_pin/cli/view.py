@@ -9,20 +9,28 @@ from ..errors import OrthoglideError
 from . import Terminated
 from .common import add_geometry, geometry_from_args
 
+#: The posture names, for ``--help`` without importing the model (a test checks them
+#: against :data:`orthoglide_pin.machine.postures.POSTURES`).
+POSTURE_NAMES = ("Zero", "XMax", "XMin", "YMax", "YMin", "ZMax", "ZMin")
+
 
 def add_parser(subparsers) -> None:
     """Register the ``view`` subcommand."""
     parser = subparsers.add_parser("view", help="show the mechanism, the gauges and the sensitivity in meshcat")
     add_geometry(parser)
     shown = parser.add_mutually_exclusive_group()
-    shown.add_argument("--posture", default="XMax", help="posture to show (default XMax)")
-    shown.add_argument("--animate", action="store_true", help="animate the experiment's posture sequence")
-    parser.add_argument("--param", default=None, metavar="NAME", help="parameter whose sensitivity to show")
+    shown.add_argument("--posture", default="XMax", help=f"posture to show: {', '.join(POSTURE_NAMES)} (default XMax)")
+    shown.add_argument("--animate", action="store_true", help="animate the experiment's posture sequence (default: one posture)")
+    parser.add_argument(
+        "--param", default=None, metavar="NAME", help="parameter whose sensitivity to show, e.g. drho_x or axis_tilt_x_a (default: none)"
+    )
     parser.add_argument("--exaggerate", type=float, default=5.0, metavar="K", help="deformed mechanism: K mm or K deg added (default 5)")
     parser.add_argument(
-        "--protocol", metavar="FILE.yaml", help="draw the gauges where this measurement protocol (orthoglide design) puts them"
+        "--protocol",
+        metavar="FILE.yaml",
+        help="draw the gauges where this measurement protocol (orthoglide design) puts them (default: the paper's)",
     )
-    parser.add_argument("--html", metavar="FILE", help="write a self-contained static page instead of serving")
+    parser.add_argument("--html", metavar="FILE", help="write a self-contained static page instead of serving (default: serve)")
     parser.add_argument("--force", action="store_true", help="overwrite an existing --html file")
     parser.set_defaults(handler=run)
 
