@@ -40,7 +40,7 @@ def add_parser(subparsers) -> None:
         action="store_true",
         help="leave out (and name) the parameters no feasible protocol can tell apart, instead of refusing the set",
     )
-    parser.add_argument("--out", metavar="FILE.yaml", help="write the protocol file (YAML, mm)")
+    parser.add_argument("--out", metavar="FILE.yaml", help="write the protocol file (YAML, mm; default: print only)")
     parser.add_argument("--force", action="store_true", help="overwrite an existing --out file")
     parser.add_argument("--json", action="store_true", help="print one JSON object (lengths in mm)")
     parser.set_defaults(handler=run)

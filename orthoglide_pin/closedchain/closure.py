@@ -220,11 +220,12 @@ class LoopClosureSolver:
             step = -step
             step_norm = math.sqrt(float(step @ step))
             # Stationary least-squares closure: the gradient vanishes (to rounding). The
-            # last, tiny step is still taken: an exact closure one rounding step away is exact.
+            # last, tiny step is tried first: an exact closure one rounding step away is
+            # exact (a least-squares closure stays where it stopped).
             if math.sqrt(float(gradient @ gradient)) <= 1e-13 * (1.0 + residual) or step_norm < STEP_TOLERANCE:
-                q, r, residual = self._last_step(q, r, residual, step)
-                if residual < self.tolerance:
-                    return self._result(q, r, residual, iteration + 1, True)
+                exact = self._exact_after(q, step)
+                if exact is not None:
+                    return self._result(*exact, iteration + 1, True)
                 return self._least_squares(q, r, residual, iteration, strict)
             q, r, residual, step_norm = self._line_search(q, residual, step, step_norm)
             # Gauss-Newton on a non-zero residual converges linearly: at the observed rate,
@@ -240,14 +241,16 @@ class LoopClosureSolver:
             self.tolerance,
         )
 
-    def _last_step(self, q: np.ndarray, r: np.ndarray, residual: float, step: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
-        # The better of q and q + step; leaves the constraint data at the returned q.
+    def _exact_after(self, q: np.ndarray, step: np.ndarray) -> tuple[np.ndarray, np.ndarray, float] | None:
+        # (q + step, its residual rows and norm) if that closes exactly, else None; the
+        # constraint data are left at the returned configuration (q when None).
         trial = self._moved(q.copy(), step)
-        trial_r = self.residual(trial)
-        trial_residual = math.sqrt(float(trial_r @ trial_r))
-        if trial_residual < residual:
-            return trial, trial_r, trial_residual
-        return q, self.residual(q), residual
+        r = self.residual(trial)
+        residual = math.sqrt(float(r @ r))
+        if residual < self.tolerance:
+            return trial, r, residual
+        self.residual(q)
+        return None
 
     def _line_search(
         self, q: np.ndarray, residual: float, step: np.ndarray, step_norm: float
