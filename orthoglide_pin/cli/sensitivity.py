@@ -17,7 +17,7 @@ def add_parser(subparsers) -> None:
     parser.add_argument(
         "--protocol",
         metavar="FILE.yaml",
-        help="the readings of this measurement protocol (orthoglide design) instead of the paper's twelve",
+        help="the readings of this measurement protocol (orthoglide design) instead of the paper's twelve (default: the paper's)",
     )
     parser.add_argument("--json", action="store_true", help="print one JSON object (lengths in mm)")
     parser.set_defaults(handler=run)
