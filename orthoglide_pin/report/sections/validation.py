@@ -33,14 +33,40 @@ EFFECT_HEADER = (
 )
 
 
+def _slice_map(geometry: Geometry, g: Geometry, xs: np.ndarray, z: float, machine: Machine) -> np.ndarray:
+    """|TCP full - TCP PSS| [mm] of ``g`` on the slice ``z``, commanded by ``geometry``'s nominal."""
+    nominal = PSSModel.from_geometry(geometry.nominal())
+    pss = PSSModel.from_geometry(geometry)
+    machine.set_geometry(g)
+    solver = machine.solver
+    data = solver.omodel.model.createData()
+    values = np.full((len(xs), len(xs)), np.nan)  # NaN: outside the actuator limits
+    for i, y in enumerate(xs):
+        for j, x in enumerate(xs):
+            try:
+                rho = nominal.inverse_kinematics(np.array([x, y, z]))
+            except OrthoglideError:
+                continue
+            q = solver.solve(rho).q
+            values[i, j] = np.linalg.norm(tcp_position(solver.omodel, data, q) - pss.direct_kinematics(rho)) * 1e3
+    return values
+
+
+def slice_candidates(geometry: Geometry) -> tuple[float, ...]:
+    """z values [m] of the slices searched for the largest effect: half the lower limit, 0, the upper limit."""
+    return (0.5 * geometry.rho_min, 0.0, geometry.rho_max)
+
+
 def workspace_maps(geometry: Geometry, points: int, machine: Machine | None = None) -> tuple[np.ndarray, dict[str, np.ndarray]]:
-    """Full-vs-PSS TCP distance [mm] over the z = 0 slice, nominal commands.
+    """Full-vs-PSS TCP distance [mm] over the workspace slice where the tilt's effect is
+    largest (of :func:`slice_candidates`), nominal commands.
 
     ``machine`` is moved (in place) to each map's geometry; default: one built here.
 
     Returns:
-        The grid (``points`` values per axis, TCP x and y) [mm], and per map title a
-        ``points x points`` array indexed ``[y, x]`` [mm], NaN outside the actuator limits.
+        The grid (``points`` values per axis, TCP x and y) [mm], and per map title (which
+        names the slice) a ``points x points`` array indexed ``[y, x]`` [mm], NaN outside
+        the actuator limits.
     """
     xs = np.linspace(geometry.rho_min, geometry.rho_max, points)
     # The extra tilt goes towards zero when adding it would pass the largest angle accepted.
@@ -49,24 +75,15 @@ def workspace_maps(geometry: Geometry, points: int, machine: Machine | None = No
         step = -step
     tilted = geometry.with_parameter(MAP_TILT, current + step)
     tilted_title = f"with {MAP_TILT} {'+' if step > 0 else '-'} {MAP_TILT_DEG:g} deg"
-    nominal = PSSModel.from_geometry(geometry.nominal())
-    pss = PSSModel.from_geometry(geometry)
-    maps = {}
     machine = machine or Machine(geometry)
-    for title, g in (("six parameters of this geometry", geometry), (tilted_title, tilted)):
-        machine.set_geometry(g)
-        solver = machine.solver
-        data = solver.omodel.model.createData()
-        values = np.full((points, points), np.nan)  # NaN: outside the actuator limits
-        for i, y in enumerate(xs):
-            for j, x in enumerate(xs):
-                try:
-                    rho = nominal.inverse_kinematics(np.array([x, y, 0.0]))
-                except OrthoglideError:
-                    continue
-                q = solver.solve(rho).q
-                values[i, j] = np.linalg.norm(tcp_position(solver.omodel, data, q) - pss.direct_kinematics(rho)) * 1e3
-        maps[title] = values
+    candidates = {z: _slice_map(geometry, tilted, xs, z, machine) for z in slice_candidates(geometry)}
+    z = max(candidates, key=lambda level: np.nanmax(candidates[level]) if np.any(~np.isnan(candidates[level])) else -1.0)
+    searched = ", ".join(f"{v * 1e3:g}" for v in candidates)
+    where = f"z = {z * 1e3:g} mm, the largest effect of z = {searched} mm"
+    maps = {
+        f"six parameters of this geometry ({where})": _slice_map(geometry, geometry, xs, z, machine),
+        f"{tilted_title} ({where})": candidates[z],
+    }
     return xs * 1e3, maps
 
 
@@ -106,7 +123,9 @@ def section(context: ReportContext, settings: ReportSettings) -> Section:
         ),
         "One error parameter beyond the paper's assumptions at a time (full model minus PSS prediction), at 0.1 mm or 0.1 deg:",
         md.table(EFFECT_HEADER, rows),
-        md.image(figure, "Full-vs-PSS TCP difference over the z = 0 slice of the workspace (nominal commands), log10 mm"),
+        md.image(
+            figure, "Full-vs-PSS TCP difference over the workspace slice where the tilt's effect is largest (nominal commands), log10 mm"
+        ),
     )
     data = {
         "six_parameters": s6,
