@@ -181,9 +181,9 @@ def test_weld_jacobian_is_the_derivative_of_the_residual_with_a_spherical_joint(
     }
     solver = LoopClosureSolver(fivebar_chain(sidecar=sidecar), angle_weight=0.1)
     model = solver.model
-    pin.seed(int(rng.integers(2**31)))  # Pinocchio's own generator: independent of the tests run before
     while True:
-        q = pin.randomConfiguration(model, -np.ones(model.nq), np.ones(model.nq))
+        # Drawn from the test's own generator (not Pinocchio's global one): the same q in any test order.
+        q = pin.integrate(model, pin.neutral(model), rng.uniform(-1.0, 1.0, model.nv))
         _, J = solver.evaluate(q)
         # log6 is singular at a weld angle of pi: draw configurations away from it, where
         # the residual is smooth and central differences are accurate.
