@@ -91,14 +91,14 @@ def test_workspace_map_shows_the_slice_of_the_largest_effect():
     """Item 8: the tilt's map is the slice (of those searched) with the largest difference;
     recomputed here at every candidate slice with a fresh machine."""
     from orthoglide_pin.machine.machine import Machine
-    from orthoglide_pin.report.sections.validation import MAP_TILT, _slice_map, slice_candidates, workspace_maps
+    from orthoglide_pin.report.sections.validation import MAP_TILT, _slice_map, slice_candidates, workspace_slice_maps
 
-    _, maps = workspace_maps(PROTOTYPE, 5)
+    _, maps, where = workspace_slice_maps(PROTOTYPE, 5)
     six_title, tilt_title = maps
     xs = np.linspace(PROTOTYPE.rho_min, PROTOTYPE.rho_max, 5)
     tilted = PROTOTYPE.with_parameter(MAP_TILT, np.radians(0.1))
     per_slice = {z: np.nanmax(_slice_map(PROTOTYPE, tilted, xs, z, Machine(tilted))) for z in slice_candidates(PROTOTYPE)}
     worst = max(per_slice, key=per_slice.get)
     assert abs(np.nanmax(maps[tilt_title]) - max(per_slice.values())) < 1e-12  # two closures of the same machines
-    assert f"z = {worst * 1e3:g} mm" in tilt_title and f"z = {worst * 1e3:g} mm" in six_title
+    assert where.startswith(f"z = {worst * 1e3:g} mm, the largest effect")
     assert np.nanmax(maps[six_title]) < 1e-9

@@ -81,7 +81,7 @@ def std_vs_sigma(sigmas_mm: np.ndarray, curves: dict[str, np.ndarray], path: Pat
     return _save(fig, path)
 
 
-def workspace_difference(x_mm, y_mm, maps: dict[str, np.ndarray], path: Path) -> Path:
+def workspace_difference(x_mm, y_mm, maps: dict[str, np.ndarray], path: Path, slice_text: str = "z = 0 mm") -> Path:
     """Full-vs-PSS TCP difference over a slice of the workspace (log10 mm; the titles name the slice);
     NaN (blank) where the actuators cannot reach. Differences below 1e-16 mm (exact zeros
     included) are drawn at -16 and counted in the panel's title, not silently clipped;
@@ -95,7 +95,7 @@ def workspace_difference(x_mm, y_mm, maps: dict[str, np.ndarray], path: Path) ->
         ax.set_xlabel("TCP x [mm]")
         ax.set_ylabel("TCP y [mm]")
         floor_note = f"; {int(floor.sum())} cell(s) < 1e-16 mm drawn at -16" if floor.any() else ""
-        ax.set_title(f"{title}\nmax {np.nanmax(values):.3g} mm{floor_note}", fontsize=8)
+        ax.set_title(f"{title}\n{slice_text}\nmax {np.nanmax(values):.3g} mm{floor_note}", fontsize=8)
         ax.set_aspect("equal")
         fig.colorbar(im, ax=ax, label="log10 |TCP full - TCP PSS| [mm]")
     return _save(fig, path)

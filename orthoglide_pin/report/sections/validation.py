@@ -58,15 +58,21 @@ def slice_candidates(geometry: Geometry) -> tuple[float, ...]:
 
 
 def workspace_maps(geometry: Geometry, points: int, machine: Machine | None = None) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """The grid [mm] and the maps of :func:`workspace_slice_maps` (without the slice)."""
+    xs_mm, maps, _ = workspace_slice_maps(geometry, points, machine)
+    return xs_mm, maps
+
+
+def workspace_slice_maps(geometry: Geometry, points: int, machine: Machine | None = None) -> tuple[np.ndarray, dict[str, np.ndarray], str]:
     """Full-vs-PSS TCP distance [mm] over the workspace slice where the tilt's effect is
     largest (of :func:`slice_candidates`), nominal commands.
 
     ``machine`` is moved (in place) to each map's geometry; default: one built here.
 
     Returns:
-        The grid (``points`` values per axis, TCP x and y) [mm], and per map title (which
-        names the slice) a ``points x points`` array indexed ``[y, x]`` [mm], NaN outside
-        the actuator limits.
+        The grid (``points`` values per axis, TCP x and y) [mm]; per map title a
+        ``points x points`` array indexed ``[y, x]`` [mm], NaN outside the actuator
+        limits; and the slice, as text (``"z = 60 mm, the largest effect of z = ..."``).
     """
     xs = np.linspace(geometry.rho_min, geometry.rho_max, points)
     # The extra tilt goes towards zero when adding it would pass the largest angle accepted.
@@ -80,11 +86,8 @@ def workspace_maps(geometry: Geometry, points: int, machine: Machine | None = No
     z = max(candidates, key=lambda level: np.nanmax(candidates[level]) if np.any(~np.isnan(candidates[level])) else -1.0)
     searched = ", ".join(f"{v * 1e3:g}" for v in candidates)
     where = f"z = {z * 1e3:g} mm, the largest effect of z = {searched} mm"
-    maps = {
-        f"six parameters of this geometry ({where})": _slice_map(geometry, geometry, xs, z, machine),
-        f"{tilted_title} ({where})": candidates[z],
-    }
-    return xs * 1e3, maps
+    maps = {"six parameters of this geometry": _slice_map(geometry, geometry, xs, z, machine), tilted_title: candidates[z]}
+    return xs * 1e3, maps, where
 
 
 def section(context: ReportContext, settings: ReportSettings) -> Section:
@@ -95,9 +98,9 @@ def section(context: ReportContext, settings: ReportSettings) -> Section:
     effects = beyond_assumptions(geometry.nominal_with(drho=geometry.drho, dL=geometry.dL), grid=settings.grid, machine=machine)
     s6 = {**six.to_mm(), "geometries": settings.samples + 1}
     effect_records = [e.to_mm() for e in effects]
-    xs_mm, maps = workspace_maps(geometry, settings.workspace_grid, machine)
+    xs_mm, maps, where = workspace_slice_maps(geometry, settings.workspace_grid, machine)
     figure = "workspace_difference.png"
-    plots.workspace_difference(xs_mm, xs_mm, maps, context.folder / figure)
+    plots.workspace_difference(xs_mm, xs_mm, maps, context.folder / figure, slice_text=where)
     rows = [
         [
             r["parameter"],
