@@ -174,7 +174,7 @@ def test_force_replaces_only_a_folder_this_package_wrote(tmp_path, monkeypatch):
     (foreign / "report.md").write_text("theirs")
     afile = tmp_path / "afile"
     afile.write_text("theirs")
-    for target, reason in ((foreign, "not a folder written by orthoglide"), (afile, "not a folder")):
+    for target, reason in ((foreign, "not a folder written by orthoglide"), (afile, "it is a file, not a folder")):
         with pytest.raises(OutputError, match=reason):
             with new_folder(target, force=True):
                 pass
