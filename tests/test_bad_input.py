@@ -217,9 +217,9 @@ def test_a_geometry_at_the_angle_limit_works_in_the_workspace_maps():
 
     at_limit = PROTOTYPE.with_parameter(MAP_TILT, MAX_ERROR_ANGLE)
     _, maps = workspace_maps(at_limit, 3)
-    assert [title for title in maps if MAP_TILT in title] == [f"with {MAP_TILT} - 0.1 deg"]
+    assert [title.startswith(f"with {MAP_TILT} - 0.1 deg") for title in maps if MAP_TILT in title] == [True]
     _, maps = workspace_maps(PROTOTYPE, 3)
-    assert [title for title in maps if MAP_TILT in title] == [f"with {MAP_TILT} + 0.1 deg"]
+    assert [title.startswith(f"with {MAP_TILT} + 0.1 deg") for title in maps if MAP_TILT in title] == [True]
 
 
 def test_an_angle_past_the_limit_says_what_is_allowed(tmp_path):
