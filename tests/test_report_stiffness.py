@@ -34,4 +34,4 @@ def test_stiffness_section_numbers(tmp_path):
     rows = s.data["elastostatic_comparison"]
     assert [r["parameter"] for r in rows] == list(stiffness.COMPARED)
     assert all(r["preload_N"] > 0.1 for r in rows)
-    assert "| posture |" in s.markdown and "sigma" in s.markdown
+    assert "| posture |" in s.markdown and "sigma" in s.markdown and "round tube 16 x 2 mm" in s.markdown

@@ -14,6 +14,7 @@ from ...errors import OrthoglideError
 from ...machine.elastostatics import STANDARD_GRAVITY, make_loads
 from ...machine.postures import POSTURES, commanded_actuators
 from ...machine.pss import PSSModel
+from ...machine.sections import CircularSection
 from ...study.elastic_comparison import VARIATIONS, elastostatic_comparison
 from ...study.gauge_force import gauge_force_bias
 from .. import markdown as md
@@ -25,6 +26,15 @@ from ..settings import ReportSettings
 COMPARED = ("axis_tilt_x_a", "bar_diff_x", "revolute_tilt_x_x", "short_side_diff_x")
 #: Gauge force of the bias table [N].
 GAUGE_FORCE_N = 1.0
+
+
+def _section_text(section) -> str:
+    """The bar section in words (mm)."""
+    if isinstance(section, CircularSection):
+        if section.wall_thickness_m is None:
+            return f"solid round bar, {section.outer_diameter_m * 1e3:g} mm"
+        return f"round tube {section.outer_diameter_m * 1e3:g} x {section.wall_thickness_m * 1e3:g} mm"
+    return f"rectangle {section.width_m * 1e3:g} x {section.height_m * 1e3:g} mm"
 
 
 def _postures(context: ReportContext) -> tuple[list, list]:
@@ -97,7 +107,7 @@ def section(context: ReportContext, settings: ReportSettings) -> Section:
     s = context.geometry.stiffness
     text = md.join(
         "Virtual-joint model (docs/elastostatics.md): each parallelogram bar a Timoshenko beam "
-        f"({type(s.bar_section).__name__}, E = {s.material.young_modulus_Pa / 1e9:g} GPa), each actuator an axial spring of "
+        f"({_section_text(s.bar_section)}, E = {s.material.young_modulus_Pa / 1e9:g} GPa), each actuator an axial spring of "
         f"{s.actuator_stiffness_N_per_m / 1e6:g} N/um; short sides, carriages and platform rigid. Stiffness of the platform at the TCP "
         "(force with no moment), and its sag under gravity (9.80665 m/s^2 along -z):",
         md.table(
