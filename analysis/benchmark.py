@@ -20,20 +20,29 @@ measured in the same process. Nothing here is asserted by a test.
   against the direct covariance formula (same start, same optimum);
 * the start of ``orthoglide --help`` and ``orthoglide postures``: the import time that
   ``python -X importtime`` reports (sum of the self times, best of the repeats), against
-  importing only what they cannot do without (argparse; numpy and Pinocchio).
+  importing only what they cannot do without (argparse; numpy and Pinocchio);
+* a Machine's geometry change written into its Pinocchio model, against building the
+  model from the regenerated URDF;
+* the report's Monte Carlo: 1000 noisy experiments identified by one stacked
+  Gauss-Newton, against one scipy ``least_squares`` per trial on the same trials;
+* ``orthoglide report`` (default settings): total time, each section's time, and the
+  number of Pinocchio model builds (``pin.buildModelFromXML`` calls) and visual-geometry
+  builds during it.
 
-Usage: ``python -m analysis.benchmark [--geometries N] [--json]``
+Usage: ``python -m analysis.benchmark [--geometries N] [--trials N] [--report default|quick|none] [--json]``
 """
 
 from __future__ import annotations
 
 import argparse
+import io
 import json
 import os
 import platform
 import re
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -44,13 +53,17 @@ import pinocchio as pin  # noqa: E402
 import scipy  # noqa: E402
 import scipy.optimize  # noqa: E402
 
-from orthoglide_pin import PROTOTYPE, ClosureSolver, OrthoglideModel  # noqa: E402
+from orthoglide_pin import PROTOTYPE, ClosureSolver, Machine, OrthoglideModel  # noqa: E402
 from orthoglide_pin.machine.elastostatics import ElastostaticModel  # noqa: E402
 from orthoglide_pin.machine.gauges import full_model_readings  # noqa: E402
 from orthoglide_pin.machine.geometry import PARAMETERS  # noqa: E402
 from orthoglide_pin.machine.postures import POSTURES, commanded_actuators  # noqa: E402
 from orthoglide_pin.machine.pss import PSSModel  # noqa: E402
+from orthoglide_pin.report import QUICK, ReportSettings, write_report  # noqa: E402
+from orthoglide_pin.study.batch_identification import identify_pss_batch  # noqa: E402
 from orthoglide_pin.study.comparison import random_six_parameter_geometry  # noqa: E402
+from orthoglide_pin.study.covariance import sample_reading_noise  # noqa: E402
+from orthoglide_pin.study.identification import identify_nonlinear  # noqa: E402
 from orthoglide_pin.study.sensitivity import ReadingSensitivity  # noqa: E402
 
 
@@ -244,7 +257,77 @@ def time_start(repeat: int) -> dict:
     }
 
 
-def run(geometries: int = 20, repeat: int = 5, seed: int = 0, quiet: bool = True) -> dict:
+def time_machine_update(geometries, repeat: int) -> dict:
+    """Seconds per geometry change: in place (Machine.set_geometry) and by a URDF rebuild."""
+    m = Machine(PROTOTYPE)
+    best_update = best_build = float("inf")
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        for g in geometries:
+            m.set_geometry(g)
+        best_update = min(best_update, (time.perf_counter() - t0) / len(geometries))
+        t0 = time.perf_counter()
+        for g in geometries:
+            OrthoglideModel.from_geometry(g)
+        best_build = min(best_build, (time.perf_counter() - t0) / len(geometries))
+    return {"update_s": best_update, "build_s": best_build}
+
+
+def time_monte_carlo(trials: int, seed: int, sigma_mm: float = 0.01) -> dict:
+    """The report's Monte Carlo on the same noisy trials: batched fit and scipy per trial."""
+    rng = np.random.default_rng(seed)
+    truth = random_six_parameter_geometry(rng, PROTOTYPE, 1e-3)
+    noisy = Machine(truth).readings().readings + sample_reading_noise(rng, sigma_mm * 1e-3, trials)
+    t0 = time.perf_counter()
+    batch = identify_pss_batch(noisy, "all", start=PROTOTYPE, tolerance=1e-12)
+    t_batch = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    one = [identify_nonlinear(y, "all", start=PROTOTYPE, model="pss", tolerance=1e-12) for y in noisy]
+    t_scipy = time.perf_counter() - t0
+    estimates = np.array([list(r.parameters.values()) for r in one])
+    return {
+        "trials": trials,
+        "batch_s": t_batch,
+        "scipy_s": t_scipy,
+        "max_difference_mm": float(np.max(np.abs(estimates - batch.parameters)) * 1e3),
+        "iterations": float(batch.iterations.mean()),
+    }
+
+
+def time_report(settings: ReportSettings, folder: Path | None = None) -> dict:
+    """``orthoglide report`` on the prototype: total and per-section seconds, model builds."""
+    counts = {"model": 0, "visual": 0}
+    build_model, build_visual = pin.buildModelFromXML, pin.buildGeomFromUrdfString
+
+    def counted_model(*args, **kwargs):
+        counts["model"] += 1
+        return build_model(*args, **kwargs)
+
+    def counted_visual(*args, **kwargs):
+        counts["visual"] += 1
+        return build_visual(*args, **kwargs)
+
+    pin.buildModelFromXML, pin.buildGeomFromUrdfString = counted_model, counted_visual
+    try:
+        with tempfile.TemporaryDirectory(dir=folder) as tmp:
+            t0 = time.perf_counter()
+            out = write_report(Path(tmp) / "report", PROTOTYPE, settings=settings, stream=io.StringIO())
+            total = time.perf_counter() - t0
+            sections = json.loads((out / "report.json").read_text())["sections"]
+    finally:
+        pin.buildModelFromXML, pin.buildGeomFromUrdfString = build_model, build_visual
+    return {"total_s": total, "model_builds": counts["model"], "visual_builds": counts["visual"], "sections": sections}
+
+
+def run(
+    geometries: int = 20,
+    repeat: int = 5,
+    seed: int = 0,
+    quiet: bool = True,
+    trials: int = 1000,
+    report: str = "default",
+    report_folder: Path | None = None,
+) -> dict:
     rng = np.random.default_rng(seed)
     six = _cases(random_geometries(rng, geometries, errors=False))
     err = _cases(random_geometries(rng, geometries, errors=True))
@@ -258,6 +341,8 @@ def run(geometries: int = 20, repeat: int = 5, seed: int = 0, quiet: bool = True
     elastic = time_elastostatic(err, repeat)
     design = time_design()
     start = time_start(repeat)
+    update = time_machine_update([s.omodel.geometry for s, _ in err], repeat)
+    mc = time_monte_carlo(trials, seed)
     rows = [
         {"what": "closure, six-parameter geometries (package)", "value": rate_six, "unit": "solves/s", "note": f"{it_six:.2f} iterations"},
         {
@@ -336,7 +421,49 @@ def run(geometries: int = 20, repeat: int = 5, seed: int = 0, quiet: bool = True
             "note": f"{start['postures'] / start['postures_floor']:.2f}x importing numpy and pinocchio alone "
             f"({start['postures_floor']:.3f} s)",
         },
+        {
+            "what": "geometry change, Machine in place (placements, inertias, anchors)",
+            "value": update["update_s"] * 1e3,
+            "unit": "ms",
+            "note": f"{update['build_s'] / update['update_s']:.1f}x faster than a build from the URDF",
+        },
+        {
+            "what": "geometry change, model built from the regenerated URDF",
+            "value": update["build_s"] * 1e3,
+            "unit": "ms",
+            "note": "with visual geometry, as OrthoglideModel.from_geometry does",
+        },
+        {
+            "what": f"Monte Carlo, {mc['trials']} noisy experiments identified (stacked Gauss-Newton)",
+            "value": mc["batch_s"],
+            "unit": "s",
+            "note": f"{mc['scipy_s'] / mc['batch_s']:.0f}x faster; {mc['iterations']:.1f} iterations per trial",
+        },
+        {
+            "what": f"Monte Carlo, same {mc['trials']} trials, one scipy least_squares each",
+            "value": mc["scipy_s"],
+            "unit": "s",
+            "note": f"estimates differ by {mc['max_difference_mm']:.1e} mm (scipy's stopping test)",
+        },
     ]
+    if report != "none":
+        settings = QUICK if report == "quick" else ReportSettings()
+        rep = time_report(settings, report_folder)
+        slowest = sorted(rep["sections"], key=lambda s: -s["seconds"])[:3]
+        rows += [
+            {
+                "what": f"orthoglide report ({report} settings), total",
+                "value": rep["total_s"],
+                "unit": "s",
+                "note": "slowest sections: " + ", ".join(f"{s['name']} {s['seconds']:.2f} s" for s in slowest),
+            },
+            {
+                "what": "Pinocchio model builds during the report",
+                "value": rep["model_builds"],
+                "unit": "builds",
+                "note": f"{rep['visual_builds']} visual-geometry build(s)",
+            },
+        ]
     result = {"machine": machine(), "geometries": geometries, "postures_per_geometry": len(POSTURES), "rows": rows}
     if not quiet:
         print(format_table(result))
@@ -364,8 +491,14 @@ def main(argv=None) -> int:
     parser.add_argument("--repeat", type=int, default=5, help="repeats of each timing (the best is kept)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the random geometries")
     parser.add_argument("--json", action="store_true", help="print one JSON object (times in s, ratios)")
+    parser.add_argument("--trials", type=int, default=1000, help="Monte Carlo trials (noisy experiments identified)")
+    parser.add_argument(
+        "--report", choices=("default", "quick", "none"), default="default", help="time orthoglide report with these settings"
+    )
     args = parser.parse_args(argv)
-    result = run(args.geometries, args.repeat, args.seed, quiet=args.json)
+    if args.trials < 1 or args.geometries < 1 or args.repeat < 1:
+        parser.error("--trials, --geometries and --repeat must be at least 1")
+    result = run(args.geometries, args.repeat, args.seed, quiet=args.json, trials=args.trials, report=args.report)
     if args.json:
         print(json.dumps(result))
     return 0

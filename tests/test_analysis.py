@@ -67,8 +67,8 @@ def test_monte_carlo_fixed_tilt_biases_the_combinations():
     assert max(abs(b) for b in tilted["combination_bias_mm"]) > 10 * max(abs(b) for b in clean["combination_bias_mm"])
 
 
-def test_benchmark_run():
-    result = benchmark.run(geometries=2, repeat=1)
+def test_benchmark_run(tmp_path):
+    result = benchmark.run(geometries=2, repeat=1, trials=5, report="quick", report_folder=tmp_path)
     assert {"cpu", "cores", "pinocchio"} <= set(result["machine"])
     values = {r["what"]: r["value"] for r in result["rows"]}
     assert all(v > 0 for v in values.values())
