@@ -39,10 +39,10 @@ from .errors import OrthoglideError
 from .machine.closure import ClosureSolver
 from .machine.gauges import READINGS, reading_axes
 from .machine.geometry import PARAMETERS, PROTOTYPE, Geometry, from_boundary, parameter_unit
-from .machine.model import OrthoglideModel
+from .machine.machine import Machine
 from .machine.postures import POSTURES, commanded_actuators, frame_position, frame_positions
 from .machine.urdf import BAR_RADIUS
-from .study.sensitivity import ReadingSensitivity
+from .study.sensitivity import reading_sensitivity
 
 #: Posture order of the experiment (section 4.1: Zero -> Max -> Min -> Zero, per leg).
 EXPERIMENT_ORDER = ("Zero", "XMax", "XMin", "Zero", "YMax", "YMin", "Zero", "ZMax", "ZMin", "Zero")
@@ -115,8 +115,8 @@ class _Scene:
         self.put(f"{path}/head", mg.Cylinder(head, radiusTop=0.0, radiusBottom=0.004), material, _along(vector, tip, head))
 
 
-def _mechanism(vis: meshcat.Visualizer, omodel: OrthoglideModel, name: str, color=None) -> MeshcatVisualizer:
-    viz = MeshcatVisualizer(omodel.model, None, omodel.visual_model)
+def _mechanism(vis: meshcat.Visualizer, machine: Machine, name: str, color=None) -> MeshcatVisualizer:
+    viz = MeshcatVisualizer(machine.model, None, machine.visual_model())
     viz.initViewer(viewer=vis, open=False)
     viz.loadViewerModel(rootNodeName=f"{ROOT}/{name}", visual_color=color)
     return viz
@@ -196,8 +196,8 @@ def build_scene(
     offset = eye - target
     vis["/Cameras/default/rotated/<object>"].set_property("position", [offset[0], offset[2], -offset[1]])
     vis["/Grid"].set_property("visible", False)
-    omodel = OrthoglideModel.from_geometry(geometry)
-    solver = ClosureSolver(omodel)
+    machine = Machine(geometry)
+    omodel, solver = machine.omodel, machine.solver
     data = omodel.model.createData()
     shown = "Zero" if animate else posture
     q = solver.solve(commanded_actuators(geometry, shown)).q
@@ -208,9 +208,9 @@ def build_scene(
         deformed_geometry = geometry.with_parameter(parameter, value)  # may raise GeometryError
 
     if deformed_geometry is None:
-        viz = _mechanism(vis, omodel, "mechanism")
+        viz = _mechanism(vis, machine, "mechanism")
     else:
-        viz = _mechanism(vis, omodel, "ghost", color=[0.7, 0.7, 0.75, 0.25])
+        viz = _mechanism(vis, machine, "ghost", color=[0.7, 0.7, 0.75, 0.25])
     viz.display(q)
 
     # Actuator axes (the actual ones: tilts and offsets included), and the TCP.
@@ -251,7 +251,7 @@ def build_scene(
 
     arrow_scale = caption = None
     if parameter is not None:
-        J = ReadingSensitivity(geometry).jacobian((parameter,))[:, 0] * (1e3 * from_boundary(parameter, 1.0))  # mm per unit
+        J = reading_sensitivity(machine).jacobian((parameter,))[:, 0] * (1e3 * from_boundary(parameter, 1.0))  # mm per unit
         unit = parameter_unit(parameter)
         largest = float(np.max(np.abs(J)))
         arrow_scale = ARROW_MAX / largest if largest > 0 else 0.0
@@ -265,11 +265,11 @@ def build_scene(
             # the Max and Min arrows of one gauge side by side along the leg
             offset = 0.012 * (1 if name.endswith("+") else -1) * np.eye(3)[reading_axes(name)[0]]
             scene.arrow(f"extras/sensitivity/{name}", touch + offset, arrow_scale * J[k] * e, 0xCC2222 if name.endswith("+") else 0x2244CC)
-        deformed = OrthoglideModel.from_geometry(deformed_geometry)
+        deformed = Machine(deformed_geometry)
         viz_def = _mechanism(vis, deformed, "mechanism")
-        viz_def.display(ClosureSolver(deformed).solve(commanded_actuators(deformed_geometry, shown)).q)
+        viz_def.display(deformed.solver.solve(commanded_actuators(deformed_geometry, shown)).q)
         viz = viz_def
-        solver = ClosureSolver(deformed)
+        solver = deformed.solver
         geometry = deformed_geometry
 
     if animate:

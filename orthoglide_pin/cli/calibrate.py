@@ -73,6 +73,7 @@ def run(args: argparse.Namespace) -> int:
 
     from ..machine.gauges import READINGS
     from ..machine.geometry import parameter_unit, to_boundary
+    from ..machine.machine import Machine
     from ..study.calibration_file import calibrated_geometry_text, check_writable, write_calibrated_geometry
     from ..study.covariance import check_sigma_mm
     from ..study.identifiability import scale_to_boundary_units
@@ -80,7 +81,7 @@ def run(args: argparse.Namespace) -> int:
     from ..study.measurement_model import resolve_measurement
     from ..study.measurements import read_readings_file
     from ..study.paper_data import DIFFERENCES, difference_matrix, experiment_differences, experiment_readings
-    from ..study.sensitivity import ReadingSensitivity, resolve_parameters
+    from ..study.sensitivity import reading_sensitivity, resolve_parameters
     from ..study.uncertainty import estimate_uncertainty
 
     if args.write_geometry:
@@ -109,15 +110,23 @@ def run(args: argparse.Namespace) -> int:
         if measurement.gauge_model != "midline":
             raise OrthoglideError("the linear method uses the midline reading Jacobian; fit bar_surface readings with --method nonlinear")
         measurement.check_geometry(geometry)
-        sens = ReadingSensitivity(geometry)
-        from ..machine.gauges import full_model_readings
-
+        machine = Machine(geometry)
+        sens = reading_sensitivity(machine)
         design = measurement.design(geometry)
-        predicted = full_model_readings(geometry, solver=sens.solver, design=design).readings
+        predicted = machine.readings(design).readings
         result = _identify(identify_linear, names, combine, observations, sens.jacobian(names, design), names, geometry, predicted, combine)
     else:
         result = _identify(
-            identify_nonlinear, names, combine, observations, names, geometry, args.model, combine=combine, measurement=measurement
+            identify_nonlinear,
+            names,
+            combine,
+            observations,
+            names,
+            geometry,
+            args.model,
+            combine=combine,
+            measurement=measurement,
+            machine=Machine(geometry) if args.model == "full" else None,
         )
     S = np.eye(len(labels)) if combine is None else combine
     noise = S @ measurement.design(geometry).noise_covariance(sigma_mm) @ S.T  # mm^2

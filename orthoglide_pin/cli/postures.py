@@ -17,13 +17,13 @@ def add_parser(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..machine.postures import solve_postures
-    from ..machine.pss import PSSModel
+    from ..machine.machine import Machine
 
     geometry = geometry_from_args(args)
-    pss = PSSModel.from_geometry(geometry)
+    machine = Machine(geometry)
+    pss = machine.pss
     rows = []
-    for sol in solve_postures(geometry):
+    for sol in machine.postures():
         rows.append(
             {
                 "name": sol.name,

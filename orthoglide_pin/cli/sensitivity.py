@@ -28,9 +28,10 @@ def run(args: argparse.Namespace) -> int:
 
     from ..machine.gauges import READINGS
     from ..machine.geometry import SIX_PARAMETERS, parameter_unit
+    from ..machine.machine import Machine
     from ..study.covariance import check_sigma_mm, gls_covariance, least_squares_covariance
     from ..study.identifiability import analyse, describe_direction, scale_to_boundary_units
-    from ..study.sensitivity import ReadingSensitivity, analytic_jacobian, resolve_parameters
+    from ..study.sensitivity import analytic_jacobian, reading_sensitivity, resolve_parameters
 
     geometry = geometry_from_args(args)
     check_sigma_mm(args.sigma, "--sigma")
@@ -41,7 +42,7 @@ def run(args: argparse.Namespace) -> int:
 
         design = load_protocol(args.protocol, geometry)[0].design
         labels = design.names
-    J_si = ReadingSensitivity(geometry).jacobian(names, design)
+    J_si = reading_sensitivity(Machine(geometry)).jacobian(names, design)
     J = scale_to_boundary_units(J_si, names)  # mm per mm or per deg
     info = analyse(J, names)
     analytic = None

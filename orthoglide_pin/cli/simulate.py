@@ -43,7 +43,7 @@ def add_parser(subparsers) -> None:
 def run(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from ..machine.gauges import full_model_readings
+    from ..machine.machine import Machine
     from ..study.covariance import check_sigma_mm, sample_reading_noise
     from ..study.measurement_model import MeasurementModel
     from ..study.measurements import write_readings
@@ -68,8 +68,9 @@ def run(args: argparse.Namespace) -> int:
         protocol=protocol,
     )
     names = measurement.names(geometry)
-    experiment = full_model_readings(geometry, design=measurement.design(geometry))
-    readings = measurement.readings(geometry) if measurement.gauge_model != "midline" else experiment.readings.copy()
+    machine = Machine(geometry)
+    experiment = machine.readings(measurement.design(geometry))
+    readings = measurement.readings(geometry, machine) if measurement.gauge_model != "midline" else experiment.readings.copy()
     if args.sigma is not None:
         readings += sample_reading_noise(np.random.default_rng(args.seed), args.sigma * 1e-3, 1, measurement.design(geometry))[0]
     source = f"simulated by orthoglide simulate (full model; geometry: {args.geometry or 'built-in prototype'}; seed: {args.seed})"
