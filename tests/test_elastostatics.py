@@ -280,3 +280,16 @@ def test_machine_owns_its_elastostatic_model():
     tilted = OVER_CONSTRAINED["axis_tilt_x_a"]
     machine.set_geometry(tilted)
     assert machine.elastostatics is not model and machine.elastostatics.geometry == tilted
+
+
+def test_a_mobile_mechanism_is_a_singular_kkt_system():
+    # A free revolute without a spring: nothing holds it, the KKT matrix is singular.
+    model = pin.Model()
+    joint = model.addJoint(0, pin.JointModelRZ(), pin.SE3.Identity(), "free")
+    model.addFrame(pin.Frame("end", joint, pin.SE3(np.eye(3), np.array([0.3, 0.0, 0.0])), pin.FrameType.OP_FRAME))
+    chain = closed_chain_from_model(model, {"closed_loop": [], "type": [], "name_mot": []})
+    solver = ElastostaticSolver(chain, [])
+    with pytest.raises(ElastostaticError, match="singular"):
+        solver.solve(np.zeros(1), Loads(np.zeros(3), (FrameLoad("end", np.array([0.0, 1.0, 0.0, 0.0, 0.0, 0.0])),)))
+    with pytest.raises(ElastostaticError, match="singular"):
+        solver.compliance(np.zeros(1), "end")

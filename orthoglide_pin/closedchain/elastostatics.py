@@ -187,7 +187,7 @@ class ElastostaticSolver:
             pin.updateFramePlacements(model, data)
             for load in loads.frames:
                 fid = self.chain.frame_id(load.frame)
-                J = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)
+                J = np.reshape(pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED), (6, model.nv))
                 tau += J.T @ np.asarray(load.wrench, dtype=float)
         return tau
 
@@ -258,7 +258,7 @@ class ElastostaticSolver:
         pin.computeJointJacobians(model, data, q)
         A = self._A
         for (cm, cd), rows in zip(self._pairs, self.loops.slices):
-            A[rows] = cm.jacobian(model, data, cd)
+            A[rows] = np.reshape(cm.jacobian(model, data, cd), (rows.stop - rows.start, model.nv))
         return c, A
 
     def _equilibrium(self, q: np.ndarray, lam: np.ndarray, loads: Loads, iterations: int) -> Equilibrium:
@@ -296,7 +296,10 @@ class ElastostaticSolver:
         kkt = self._kkt
         kkt[:nf, nf:] = A[:, free].T
         kkt[nf:, :nf] = A[:, free]
-        J = pin.computeFrameJacobian(model, data, q, self.chain.frame_id(frame), pin.LOCAL_WORLD_ALIGNED)[:, free]
+        # reshape: eigenpy returns a 6x1 matrix as a vector (a one-joint model)
+        J = np.reshape(pin.computeFrameJacobian(model, data, q, self.chain.frame_id(frame), pin.LOCAL_WORLD_ALIGNED), (6, model.nv))[
+            :, free
+        ]
         rhs = np.zeros((nf + self.n_rows, 6))
         rhs[:nf] = J.T
         _, _, solution, info = _dgesv(kkt, rhs)
