@@ -10,8 +10,8 @@ import pytest
 import scipy.linalg
 
 from orthoglide_pin import PROTOTYPE
-from orthoglide_pin.machine.gauges import READINGS
-from orthoglide_pin.study.covariance import gls_covariance, least_squares_covariance
+from orthoglide_pin.machine.gauges import READINGS, Crossing, ExperimentDesign, Observation, two_gauge_design
+from orthoglide_pin.study.covariance import gls_covariance, least_squares_covariance, reading_noise_covariance, sample_reading_noise
 from orthoglide_pin.study.sensitivity import ReadingSensitivity, analytic_jacobian
 
 from .utils import random_six_parameters
@@ -75,3 +75,32 @@ def test_simulated_gls_estimates_have_the_gls_covariance(rng):
     predicted = np.sqrt(np.diag(gls_covariance(J, SIGMA)))
     # relative standard error of a sample std: 1 / sqrt(2 (n - 1)) = 1.1 %; allow 5 of them
     np.testing.assert_allclose(measured, predicted, rtol=5 / np.sqrt(2 * (n - 1)))
+
+
+def test_the_default_is_the_paper_design_at_unit_sigma():
+    C = raw_reading_matrix()
+    np.testing.assert_array_equal(reading_noise_covariance(), C @ C.T)
+
+
+def test_covariances_follow_the_given_design(rng):
+    # Fig. 4a's two-gauge design: six observations, each the difference of two raw
+    # readings that no other observation shares: covariance 2 sigma^2 I, by hand
+    design = two_gauge_design(PROTOTYPE)
+    sigma = 0.5
+    np.testing.assert_array_equal(reading_noise_covariance(sigma, design), 2 * sigma**2 * np.eye(6))
+    J = rng.normal(size=(6, 3))
+    P = np.linalg.pinv(J)
+    np.testing.assert_allclose(least_squares_covariance(J, sigma, design), 2 * sigma**2 * P @ P.T, rtol=1e-12)
+    np.testing.assert_allclose(gls_covariance(J, sigma, design), 2 * sigma**2 * np.linalg.inv(J.T @ J), rtol=1e-12)
+    assert sample_reading_noise(rng, sigma, 3, design).shape == (3, 6)
+
+
+def test_sampled_raw_noise_has_zero_mean_and_sigma(rng):
+    # one observation that is a single raw reading (no difference to cancel a bias)
+    single = ExperimentDesign((Observation("xy@+50 absolute", ((Crossing(1, 0, 0.05), 1.0),)),))
+    n, sigma = 20000, 0.5
+    noise = sample_reading_noise(rng, sigma, n, single)
+    assert noise.shape == (n, 1)
+    # standard error of the mean sigma / sqrt(n) = 0.0035; of the std ~ sigma / sqrt(2n) = 0.0025
+    assert abs(noise.mean()) < 5 * sigma / np.sqrt(n)
+    assert noise.std(ddof=1) == pytest.approx(sigma, abs=5 * sigma / np.sqrt(2 * n))

@@ -184,3 +184,15 @@ def test_analytic_jacobian_is_eq11_as_printed():
         ]
     )
     np.testing.assert_array_equal(analytic_jacobian(PROTOTYPE), printed)
+
+
+def test_unknown_names_are_refused_with_the_known_ones():
+    from orthoglide_pin.machine.postures import posture_angle
+
+    for name in ("xmin", "XMIN", "XMinimum"):  # no silent fallback to the Min posture
+        with pytest.raises(ValueError, match=f"unknown posture '{name}'; known: Zero, XMax, XMin"):
+            posture_angle(PROTOTYPE, name)
+    with pytest.raises(GeometryError, match=r"^unknown parameter\(s\) foo, bar; use all, rho, L, extended or names from: drho_x, "):
+        resolve_parameters("drho_x,foo,bar")
+    with pytest.raises(GeometryError, match=r"^unknown parameter\(s\) \(none given\); "):
+        resolve_parameters(" , ")

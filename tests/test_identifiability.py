@@ -8,7 +8,7 @@ import pytest
 from orthoglide_pin import PROTOTYPE
 from orthoglide_pin.machine.gauges import full_model_readings
 from orthoglide_pin.machine.geometry import from_boundary
-from orthoglide_pin.study.identifiability import analyse, scale_to_boundary_units
+from orthoglide_pin.study.identifiability import analyse, describe_direction, scale_to_boundary_units
 from orthoglide_pin.study.sensitivity import ReadingSensitivity, resolve_parameters
 
 
@@ -68,3 +68,53 @@ def test_base_parameters_and_null_space_of_the_paper_sets(prototype_sensitivity,
         assert np.max(np.abs(J @ info.unidentifiable_directions.T)) < 1e-9 * np.linalg.norm(J, 2)
     moved = np.linalg.norm(J @ info.identifiable_combinations.T, axis=0)
     np.testing.assert_allclose(moved, info.singular_values[:rank], rtol=1e-9)
+
+
+def rotated(singular_values, rows, seed=0):
+    """A rows x k matrix U diag(s) V^T with random orthonormal U, V: known singular values."""
+    rng = np.random.default_rng(seed)
+    k = len(singular_values)
+    U = np.linalg.qr(rng.normal(size=(rows, k)))[0]
+    V = np.linalg.qr(rng.normal(size=(k, k)))[0]
+    return U @ np.diag(singular_values) @ V.T
+
+
+def test_analyse_by_hand_on_known_singular_values():
+    s = np.array([0.4, 0.2, 0.05])  # all below 1, columns of norm below 1, not orthogonal
+    J = rotated(s, 5)
+    info = analyse(J, ("a", "b", "c"))
+    np.testing.assert_allclose(info.singular_values, s, rtol=1e-12)
+    assert info.rank == 3 and info.condition_number == pytest.approx(8.0, rel=1e-12)
+    # unit-norm columns: numpy's condition number of J with each column divided by its norm
+    assert info.condition_number_normalised == pytest.approx(np.linalg.cond(J / np.linalg.norm(J, axis=0)), rel=1e-12)
+    assert info.condition_number_normalised != pytest.approx(8.0, rel=1e-3)  # the two differ here
+    np.testing.assert_array_equal(info.jacobian, J)
+    expected = {"O1": (0.4 * 0.2 * 0.05) ** (1 / 3) / math.sqrt(5), "O2": 0.125, "O3": 0.05, "O4": 0.05**2 / 0.4}
+    assert info.observability == pytest.approx(expected, rel=1e-12)
+
+
+def test_rank_is_relative_to_the_largest_singular_value():
+    # a singular value below 1e-9 of the largest does not count, whatever the scale
+    assert analyse(np.diag([1e3, 1e-7]), ("a", "b")).rank == 1
+    assert analyse(np.diag([1e-3, 1e-13]), ("a", "b")).rank == 1
+    assert analyse(np.diag([1e-3, 1e-11]), ("a", "b")).rank == 2
+
+
+def test_rank_deficient_and_zero_jacobians():
+    deficient = analyse(np.array([[1.0, 2.0], [2.0, 4.0], [0.0, 0.0]]), ("a", "b"))
+    assert deficient.rank == 1
+    assert deficient.condition_number == math.inf and deficient.condition_number_normalised == math.inf
+    exact_zero = analyse(np.array([[2.0, 0.0], [0.0, 0.0]]), ("a", "b"))  # singular values 2 and exactly 0
+    assert exact_zero.observability == {"O1": 0.0, "O2": 0.0, "O3": 0.0, "O4": 0.0}  # zero mean gain
+    # readings that see none of the parameters: rank 0, every index 0, no division by zero
+    zero = analyse(np.zeros((3, 2)), ("a", "b"))
+    assert zero.rank == 0 and zero.condition_number == math.inf and zero.condition_number_normalised == math.inf
+    assert zero.observability == {"O1": 0.0, "O2": 0.0, "O3": 0.0, "O4": 0.0}
+    assert zero.base_parameters == ()
+
+
+def test_describe_direction_signs_by_the_largest_coefficient():
+    # the largest coefficient (here the second) is made positive; no leading '+'
+    assert describe_direction(np.array([0.1, -0.9]), ("a", "b")) == "-0.1 a +0.9 b"
+    assert describe_direction(np.array([-0.6, -0.8]), ("a", "b")) == "0.6 a +0.8 b"
+    assert describe_direction(np.array([0.0005, 1.0]), ("a", "b")) == "1 b"  # below 1e-3: left out

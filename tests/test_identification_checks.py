@@ -14,9 +14,10 @@ import pytest
 
 import orthoglide_pin.study.identification as identification
 from orthoglide_pin import PROTOTYPE
-from orthoglide_pin.machine.gauges import full_model_readings, pss_readings
+from orthoglide_pin.errors import OrthoglideError
+from orthoglide_pin.machine.gauges import full_model_readings, paper_design, pss_readings, pss_readings_jacobian
 from orthoglide_pin.machine.geometry import SIX_PARAMETERS
-from orthoglide_pin.study.identification import identify_linear, identify_nonlinear
+from orthoglide_pin.study.identification import IdentifiabilityError, identify_linear, identify_nonlinear
 from orthoglide_pin.study.measurement_model import MeasurementModel
 from orthoglide_pin.study.sensitivity import ReadingSensitivity, analytic_jacobian
 
@@ -118,3 +119,67 @@ def test_nonlinear_fit_uses_the_exact_jacobian(monkeypatch, model, readings_targ
     # finite-difference Jacobian would add six evaluations per Jacobian
     assert calls["readings"] <= result.iterations + 2
     assert calls["jacobian"] >= 2  # the identifiability check at the start and the fit's
+
+
+def test_linear_fit_records_its_jacobian_and_one_iteration(non_nominal_start):
+    start, J, predicted = non_nominal_start
+    result = identify_linear(predicted + J @ np.full(6, 1e-4), J, SIX_PARAMETERS, start=start, predicted=predicted)
+    assert result.iterations == 1
+    np.testing.assert_array_equal(result.jacobian, J)
+
+
+def test_fits_of_differences_of_readings(non_nominal_start):
+    # Table 1's six differences (xy+ - xy-, ...) identify the encoder offsets alone
+    from orthoglide_pin.study.paper_data import difference_matrix
+
+    S = difference_matrix()
+    J = analytic_jacobian(PROTOTYPE)[:, :3]
+    drho = np.array([0.3, -0.2, 0.1]) * 1e-3
+    linear = identify_linear(S @ J @ drho, J, "rho", combine=S)  # no prediction: the nominal start
+    np.testing.assert_allclose(list(linear.parameters.values()), drho, rtol=0, atol=1e-15)
+    np.testing.assert_array_equal(linear.jacobian, S @ J)
+    truth = PROTOTYPE.replace(drho=tuple(drho))
+    nonlinear = identify_nonlinear(S @ pss_readings(truth), "rho", model="pss", combine=S)
+    np.testing.assert_allclose(list(nonlinear.parameters.values()), drho, rtol=0, atol=1e-12)
+    assert nonlinear.residuals_after.shape == (6,)
+
+
+def test_nonlinear_fit_records_the_jacobian_at_the_estimate(non_nominal_start):
+    start = non_nominal_start[0]
+    truth = with_deviations(start, np.array([0.2, -0.1, 0.3, 0.1, -0.2, 0.05]) * 1e-3)
+    result = identify_nonlinear(pss_readings(truth), SIX_PARAMETERS, start=start, model="pss")
+    np.testing.assert_allclose(result.jacobian, pss_readings_jacobian(result.geometry), rtol=0, atol=1e-15)
+
+
+def test_pss_fit_uses_the_measurement_gauge_position():
+    # readings taken with the gauges at 0.3 of the leg are fitted with that gauge position
+    truth = random_six_parameters(np.random.default_rng(8), 0.002)
+    measurement = MeasurementModel(gauge_fraction=0.3)
+    readings = pss_readings(truth, paper_design(truth, 0.3))
+    result = identify_nonlinear(readings, "all", model="pss", measurement=measurement)
+    np.testing.assert_allclose(list(result.parameters.values()), [*truth.drho, *truth.dL], rtol=0, atol=1e-12)
+
+
+def test_identification_errors_say_what_is_wrong(monkeypatch):
+    readings = np.zeros(12)
+    with pytest.raises(OrthoglideError, match=r"non-finite reading\(s\) at position\(s\) 1, 5$"):
+        identify_linear(np.where(np.isin(np.arange(12), (1, 5)), np.nan, 0.0), analytic_jacobian(PROTOTYPE))
+    with pytest.raises(ValueError, match=r"the Jacobian must be 12 x 6 \(one column per parameter\), got \(12, 5\)"):
+        identify_linear(readings, analytic_jacobian(PROTOTYPE)[:, :5])
+    with pytest.raises(OrthoglideError, match=r"the PSS model has only the six parameters; not axis_tilt_x_a, bar_diff_y$"):
+        identify_nonlinear(readings, "drho_x,axis_tilt_x_a,bar_diff_y", model="pss")
+    with pytest.raises(OrthoglideError, match="the PSS model has no bar surface: it cannot fit bar_surface readings"):
+        identify_nonlinear(readings, "all", model="pss", measurement=MeasurementModel("bar_surface", bar_radius=0.006))
+    with pytest.raises(OrthoglideError, match=r"model must be 'full' or 'pss', got 'rigid'"):
+        identify_nonlinear(readings, "all", model="rigid")
+    with pytest.raises(IdentifiabilityError, match=r"cannot identify \{drho_x, drho_y, drho_z, dL_x, dL_y, dL_z, axis_tilt_x_a, "):
+        identify_nonlinear(readings, "extended")
+    with pytest.raises(IdentifiabilityError, match=r"combination\(s\): [^;]+; [^;]+; "):  # 18 directions, '; ' apart
+        identify_nonlinear(readings, "extended")
+
+    class Failed:
+        success, message, x, fun, nfev = False, "the iteration cap was reached", np.zeros(6), np.zeros(12), 1
+
+    monkeypatch.setattr(identification.scipy.optimize, "least_squares", lambda *args, **kwargs: Failed())
+    with pytest.raises(OrthoglideError, match="nonlinear identification failed: the iteration cap was reached"):
+        identify_nonlinear(readings, "all", model="pss")

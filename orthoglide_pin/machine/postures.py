@@ -38,6 +38,8 @@ def nominal_tcp(geometry: Geometry, name: str) -> np.ndarray:
 
 def posture_angle(geometry: Geometry, name: str) -> float:
     """The characteristic angle alpha of a Max/Min posture [rad] (0 for Zero)."""
+    if name not in POSTURES:
+        raise ValueError(f"unknown posture {name!r}; known: {', '.join(POSTURES)}")
     if name == "Zero":
         return 0.0
     return math.asin((geometry.rho_max if name.endswith("Max") else geometry.rho_min) / geometry.L)
