@@ -196,3 +196,5 @@ def test_unknown_names_are_refused_with_the_known_ones():
         resolve_parameters("drho_x,foo,bar")
     with pytest.raises(GeometryError, match=r"^unknown parameter\(s\) \(none given\); "):
         resolve_parameters(" , ")
+    with pytest.raises(GeometryError, match=r"^parameter listed twice in drho_x, dL_y, drho_x$"):
+        resolve_parameters("drho_x,dL_y,drho_x")
