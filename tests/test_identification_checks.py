@@ -172,9 +172,12 @@ def test_identification_errors_say_what_is_wrong(monkeypatch):
         identify_nonlinear(readings, "all", model="pss", measurement=MeasurementModel("bar_surface", bar_radius=0.006))
     with pytest.raises(OrthoglideError, match=r"model must be 'full' or 'pss', got 'rigid'"):
         identify_nonlinear(readings, "all", model="rigid")
-    with pytest.raises(IdentifiabilityError, match=r"cannot identify \{drho_x, drho_y, drho_z, dL_x, dL_y, dL_z, axis_tilt_x_a, "):
-        identify_nonlinear(readings, "extended")
-    with pytest.raises(IdentifiabilityError, match=r"combination\(s\): [^;]+; [^;]+; "):  # 18 directions, '; ' apart
+    # drho_x, axis_offset_y_b, axis_offset_z_a are dependent (see test_identifiability.py)
+    with pytest.raises(IdentifiabilityError, match=r"cannot identify \{drho_x, axis_offset_y_b, axis_offset_z_a, dL_x\}: rank 3 < 4; "):
+        identify_nonlinear(readings, "drho_x,axis_offset_y_b,axis_offset_z_a,dL_x")
+    # 30 parameters, 18 null directions: the first two, '; ' apart, and a count of the others
+    listed = r"\{drho_x, drho_y, drho_z, dL_x, \.\.\. \(30 parameters\)\}"
+    with pytest.raises(IdentifiabilityError, match=listed + r": .*: [^;]+; [^;]+ \(and 16 more\)$"):
         identify_nonlinear(readings, "extended")
 
     class Failed:
