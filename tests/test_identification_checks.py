@@ -158,6 +158,9 @@ def test_pss_fit_uses_the_measurement_gauge_position():
     readings = pss_readings(truth, paper_design(truth, 0.3))
     result = identify_nonlinear(readings, "all", model="pss", measurement=measurement)
     np.testing.assert_allclose(list(result.parameters.values()), [*truth.drho, *truth.dL], rtol=0, atol=1e-12)
+    # and its Jacobian is that of the same gauges (a Jacobian at 0.5 would still converge)
+    expected = pss_readings_jacobian(result.geometry, paper_design(result.geometry, 0.3))
+    np.testing.assert_allclose(result.jacobian, expected, rtol=0, atol=1e-15)
 
 
 def test_identification_errors_say_what_is_wrong(monkeypatch):
