@@ -118,7 +118,7 @@ def section(context: ReportContext, settings: ReportSettings) -> Section:
         md.join(*blocks),
         data,
         ("design_std.png", "design_tcp_std.png"),
-        geometry=report_geometry(context, "its nominal machine (feasibility and Jacobians of orthoglide design)"),
+        geometry=report_geometry(context, ": its nominal machine (feasibility and Jacobians of orthoglide design)"),
     )
 
 
