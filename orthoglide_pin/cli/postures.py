@@ -82,13 +82,18 @@ def _elastic_rows(machine) -> list[dict]:
     ``closure_residual_mm`` is the largest loop residual component (translation rows in
     mm, rotation rows in mrad); ``elastic_energy_J`` the energy the springs store.
     """
+    from ..errors import ActuatorRangeError, ElastostaticError, UnreachableError
     from ..machine.postures import POSTURES, commanded_actuators
 
     geometry, pss, model = machine.geometry, machine.pss, machine.elastostatics
     rows = []
     for name in POSTURES:
-        rho = commanded_actuators(geometry, name)
-        result = model.solve(rho, posture=f"posture {name}")
+        try:
+            rho = commanded_actuators(geometry, name)
+            result = model.solve(rho)
+        except (ActuatorRangeError, UnreachableError, ElastostaticError) as exc:
+            exc.args = (f"posture {name}: {exc}", *exc.args[1:])  # the same error, named
+            raise
         residual = result.equilibrium.constraint_residual
         rows.append(
             {
