@@ -52,7 +52,8 @@ def test_help_imports_nothing_heavy():
 @pytest.mark.parametrize(
     ("argv", "allowed"),
     [
-        (("postures",), {"numpy", "pinocchio"}),
+        (("postures",), {"numpy", "pinocchio", "scipy"}),  # the elastostatic closure's LAPACK solve
+        (("postures", "--closure", "rigid"), {"numpy", "pinocchio"}),
         (("sensitivity", "--params", "rho"), {"numpy", "pinocchio", "scipy"}),
         (("simulate", "--out", "{tmp}/readings.csv"), {"numpy", "pinocchio"}),
     ],
