@@ -1,0 +1,86 @@
+"""A signal while the program starts (before ``main()`` runs): one line, no traceback.
+
+The test owns its child: a Python process that enters the real entry point
+:func:`orthoglide_pin.entry.run` with an import hook holding the import of
+``orthoglide_pin.cli`` (the start-up window) until the test has signalled it. The hook
+prints a line first: that line is the event the test waits on, no sleeps.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+CHILD = """
+import sys
+
+class HoldTheCliImport:
+    def find_spec(self, name, path=None, target=None):
+        if name == "orthoglide_pin.cli":
+            print("importing the CLI", flush=True)
+            sys.stdin.readline()  # the window, held open until the signal comes
+        return None
+
+sys.argv = ["orthoglide", *sys.argv[1:]]
+import orthoglide_pin.entry
+sys.meta_path.insert(0, HoldTheCliImport())
+sys.exit(orthoglide_pin.entry.run())
+"""
+
+
+@pytest.mark.parametrize(
+    "signum, code, args",
+    [(signal.SIGINT, 130, ["postures"]), (signal.SIGTERM, 143, ["postures"]), (signal.SIGINT, 130, ["postures", "--json"])],
+)
+def test_a_signal_before_main_runs_ends_in_one_line(tmp_path, signum, code, args):
+    proc = subprocess.Popen(
+        [sys.executable, "-c", CHILD, *args],
+        cwd=tmp_path,
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env={**os.environ, "PYTHONPATH": str(ROOT)},
+    )
+    try:
+        assert proc.stdout.readline() == "importing the CLI\n"  # the event: inside the window
+        proc.send_signal(signum)
+        out, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == code, err
+    assert out == ""
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in err, err
+    name = signal.Signals(signum).name
+    if "--json" in args:
+        assert name in json.loads(lines[0])["error"]
+    else:
+        assert lines[0].startswith("orthoglide: error: ") and name in lines[0]
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_the_program_runs_the_cli_through_the_entry_point(tmp_path):
+    done = subprocess.run(
+        [sys.executable, "-m", "orthoglide_pin", "--version"],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=60,
+        env={**os.environ, "PYTHONPATH": str(ROOT)},
+    )
+    assert done.returncode == 0 and done.stdout.startswith("orthoglide "), done.stderr
+    import tomllib
+
+    scripts = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))["project"]["scripts"]
+    assert scripts["orthoglide"] == "orthoglide_pin.entry:run"
