@@ -3,7 +3,9 @@
 The test owns its child: a Python process that enters the real entry point
 :func:`orthoglide_pin.entry.run` with an import hook holding the import of
 ``orthoglide_pin.cli`` (the start-up window) until the test has signalled it. The hook
-prints a line first: that line is the event the test waits on, no sleeps.
+prints a line first: that line is the event the test waits on, no sleeps. Also: a signal
+that a library turns into its own exception (numpy, interrupted while loading its C
+extensions, raises ImportError) still ends the run with exit 130 / 143 and one line.
 """
 
 from __future__ import annotations
@@ -84,3 +86,45 @@ def test_the_program_runs_the_cli_through_the_entry_point(tmp_path):
 
     scripts = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))["project"]["scripts"]
     assert scripts["orthoglide"] == "orthoglide_pin.entry:run"
+
+
+CHILD_WRAPPING = """
+import os, signal, sys
+import orthoglide_pin.cli.postures as postures
+
+def run(args):  # a library that turns the signal's exception into its own, as numpy's import does
+    try:
+        os.kill(os.getpid(), SIGNUM)
+        signal.pause()  # returns once the handler has run (it raised)
+    except BaseException as exc:
+        raise ImportError("C extension failed to load") from None
+    return 0
+
+postures.run = run
+from orthoglide_pin.cli import main
+sys.exit(main(["postures"]))
+"""
+
+
+@pytest.mark.parametrize("signum, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_a_signal_a_library_turns_into_its_own_error_still_ends_the_run_quietly(tmp_path, signum, code):
+    done = subprocess.run(
+        [sys.executable, "-c", CHILD_WRAPPING.replace("SIGNUM", str(int(signum)))],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=60,
+        env={**os.environ, "PYTHONPATH": str(ROOT)},
+    )
+    assert done.returncode == code, done.stderr
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in done.stderr, done.stderr
+    assert lines[0].startswith("orthoglide: error: ") and signal.Signals(signum).name in lines[0]
+
+
+def test_an_error_without_a_signal_is_not_reported_as_one(tmp_path):
+    child = CHILD_WRAPPING.replace("os.kill(os.getpid(), SIGNUM)\n        signal.pause()", "raise RuntimeError")
+    done = subprocess.run(
+        [sys.executable, "-c", child], cwd=tmp_path, capture_output=True, text=True, timeout=60, env={**os.environ, "PYTHONPATH": str(ROOT)}
+    )
+    assert done.returncode == 1 and "ImportError: C extension failed to load" in done.stderr  # a bug stays visible

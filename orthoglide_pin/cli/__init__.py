@@ -85,10 +85,17 @@ def get_argument_parser() -> argparse.ArgumentParser:
     return parser
 
 
+#: The signal that stopped the current run, if any (some libraries turn the exception a
+#: signal raises into their own: numpy's C extensions, interrupted while loading, raise
+#: ImportError).
+_received: list[int] = []
+
+
 def _stop(signum: int, frame) -> None:
     # The first signal stops the run; later ones are ignored so that its clean-up finishes.
     for s in (signal.SIGINT, signal.SIGTERM):
         signal.signal(s, signal.SIG_IGN)
+    _received.append(signum)
     raise KeyboardInterrupt if signum == signal.SIGINT else Terminated
 
 
@@ -98,6 +105,7 @@ def _signals_stop_the_run():
     if threading.current_thread() is not threading.main_thread():
         yield
         return
+    _received.clear()
     previous = {s: signal.signal(s, _stop) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
         yield
@@ -142,11 +150,21 @@ def main(argv: Sequence[str] | None = None) -> int:
         sys.stdout = open(os.devnull, "w")  # noqa: SIM115 - keep Python's exit flush quiet
         return 0
     except KeyboardInterrupt:
+        return _interrupted(signal.SIGINT, as_json)
+    except Terminated:
+        return _interrupted(signal.SIGTERM, as_json)
+    except Exception:
+        if not _received:
+            raise
+        return _interrupted(_received[0], as_json)  # the signal, turned into a library's error
+
+
+def _interrupted(signum: int, as_json: bool) -> int:
+    if signum == signal.SIGINT:
         _error("interrupted (SIGINT); nothing partial was left", as_json)
         return EXIT_SIGINT
-    except Terminated:
-        _error("terminated (SIGTERM); nothing partial was left", as_json)
-        return EXIT_SIGTERM
+    _error("terminated (SIGTERM); nothing partial was left", as_json)
+    return EXIT_SIGTERM
 
 
 if __name__ == "__main__":  # pragma: no cover
