@@ -27,6 +27,11 @@ from .geometry import Geometry
 from .model import OrthoglideModel
 from .pss import PSSModel
 
+#: Largest joint motion from the PSS warm start [rad or m] after which the solver checks the
+#: assembly mode again (the errors of interest move the joints by milliradians; the other
+#: mode is tenths of a radian away).
+WARM_START_RADIUS = 0.02
+
 
 class AssemblyModeError(ClosureError):
     """A closure that converged to another assembly mode than the prototype's."""
@@ -134,8 +139,13 @@ class ClosureSolver(LoopClosureSolver):
             self.pss.check_actuators(rho)
         q = self.initial_guess(rho) if q0 is None else np.array(q0, dtype=float)
         q[self.omodel.actuated] = rho - self.omodel.geometry.L if self.omodel.geometry is not None else rho
+        start = q.copy()
         result = self.solve_configuration(q, strict=strict)
-        if self.pss is not None:
+        # From the PSS warm start (the prototype's mode by construction), a closure that
+        # stayed within WARM_START_RADIUS of it cannot be the other mode, hundreds of mm away:
+        # the check is needed only after a given start or a long way from the warm start.
+        moved = float(np.max(np.abs(result.q - start)))
+        if self.pss is not None and (q0 is not None or moved > WARM_START_RADIUS):
             self._check_assembly_mode(rho, result)
         return result
 
