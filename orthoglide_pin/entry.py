@@ -26,9 +26,8 @@ def _stop_while_starting(signum: int, frame) -> None:
         signal.signal(s, signal.SIG_IGN)  # a second signal must not interrupt this message
     message = _MESSAGES[signal.Signals(signum)]
     if "--json" in sys.argv[1:]:
-        import json
-
-        print(json.dumps({"error": message}), file=sys.stderr, flush=True)
+        # By hand, not json.dumps: the signal may come while json itself is half imported.
+        print(f'{{"error": "{message}"}}', file=sys.stderr, flush=True)
     else:
         print(f"orthoglide: error: {message}", file=sys.stderr, flush=True)
     raise SystemExit(128 + signum)

@@ -26,12 +26,13 @@ import sys
 
 class HoldTheCliImport:
     def find_spec(self, name, path=None, target=None):
-        if name == "orthoglide_pin.cli":
-            print("importing the CLI", flush=True)
+        if name == HELD:
+            print("importing", name, flush=True)
             sys.stdin.readline()  # the window, held open until the signal comes
         return None
 
-sys.argv = ["orthoglide", *sys.argv[1:]]
+HELD = sys.argv[1]
+sys.argv = ["orthoglide", *sys.argv[2:]]
 import orthoglide_pin.entry
 sys.meta_path.insert(0, HoldTheCliImport())
 sys.exit(orthoglide_pin.entry.run())
@@ -39,12 +40,17 @@ sys.exit(orthoglide_pin.entry.run())
 
 
 @pytest.mark.parametrize(
-    "signum, code, args",
-    [(signal.SIGINT, 130, ["postures"]), (signal.SIGTERM, 143, ["postures"]), (signal.SIGINT, 130, ["postures", "--json"])],
+    "held, signum, code, args",
+    [
+        ("orthoglide_pin.cli", signal.SIGINT, 130, ["postures"]),
+        ("orthoglide_pin.cli", signal.SIGTERM, 143, ["postures"]),
+        ("orthoglide_pin.cli", signal.SIGINT, 130, ["postures", "--json"]),
+        ("json.decoder", signal.SIGINT, 130, ["postures", "--json"]),  # json half imported: the message must not need it
+    ],
 )
-def test_a_signal_before_main_runs_ends_in_one_line(tmp_path, signum, code, args):
+def test_a_signal_before_main_runs_ends_in_one_line(tmp_path, held, signum, code, args):
     proc = subprocess.Popen(
-        [sys.executable, "-c", CHILD, *args],
+        [sys.executable, "-c", CHILD, held, *args],
         cwd=tmp_path,
         stdin=subprocess.PIPE,
         stdout=subprocess.PIPE,
@@ -53,7 +59,7 @@ def test_a_signal_before_main_runs_ends_in_one_line(tmp_path, signum, code, args
         env={**os.environ, "PYTHONPATH": str(ROOT)},
     )
     try:
-        assert proc.stdout.readline() == "importing the CLI\n"  # the event: inside the window
+        assert proc.stdout.readline() == f"importing {held}\n"  # the event: inside the window
         proc.send_signal(signum)
         out, err = proc.communicate(timeout=60)
     finally:
