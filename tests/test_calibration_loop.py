@@ -138,8 +138,9 @@ def test_header_round_trip_and_unknown_keys(tmp_path):
     assert back.header["source"] == "a test"
     with pytest.raises(MeasurementModelError, match="unknown header key 'gauge_force'"):
         parse_header(["# gauge_force: 2"])
-    with pytest.raises(MeasurementModelError, match="gauge force 2 N: the readings' model is rigid"):
-        parse_header(["# gauge_force_n: 2"])
+    assert parse_header(["# gauge_force_n: 2"])[0] == MeasurementModel(gauge_force=2.0)
+    with pytest.raises(MeasurementModelError, match="gauge force 2 N: its bias is modelled for the paper's twelve midline"):
+        parse_header(["# gauge_force_n: 2", "# gauge_fraction: 0.3"])
     assert parse_header(["# gauge_force_n: 0"])[0] == MeasurementModel()
     with pytest.raises(MeasurementModelError, match="not a gauge model"):
         parse_header(["# gauge_model: laser"])

@@ -36,6 +36,14 @@ def add_parser(subparsers) -> None:
         metavar="FILE.yaml",
         help="simulate the readings of this measurement protocol (orthoglide design) instead of the paper's twelve (default: the paper's)",
     )
+    parser.add_argument(
+        "--gauge-force",
+        type=float,
+        default=0.0,
+        metavar="N",
+        help="each gauge pushes on bar 1 of its leg with this force [N] along its +axis; the leg's elastostatic "
+        "yield biases the readings (paper's twelve midline readings only; default 0: weightless gauges)",
+    )
     parser.add_argument("--json", action="store_true", help="print one JSON object (lengths in mm)")
     parser.set_defaults(handler=run)
 
@@ -66,11 +74,16 @@ def run(args: argparse.Namespace) -> int:
         gauge_fraction=0.5 if args.gauge_fraction is None else args.gauge_fraction,
         sigma=None if args.sigma is None else args.sigma * 1e-3,
         protocol=protocol,
+        gauge_force=args.gauge_force,
     )
     names = measurement.names(geometry)
     machine = Machine(geometry)
     experiment = machine.readings(measurement.design(geometry))
     readings = measurement.readings(geometry, machine) if measurement.gauge_model != "midline" else experiment.readings.copy()
+    if args.gauge_force != 0.0:
+        from ..study.gauge_force import reading_bias
+
+        readings = readings + reading_bias(geometry, args.gauge_force)
     if args.sigma is not None:
         readings += sample_reading_noise(np.random.default_rng(args.seed), args.sigma * 1e-3, 1, measurement.design(geometry))[0]
     source = f"simulated by orthoglide simulate (full model; geometry: {args.geometry or 'built-in prototype'}; seed: {args.seed})"
@@ -82,6 +95,7 @@ def run(args: argparse.Namespace) -> int:
                     "units": "mm",
                     "readings_mm": dict(zip(names, mm(readings))),
                     "sigma_mm": args.sigma,
+                    "gauge_force_n": args.gauge_force,
                     "closure_residual_mm": experiment.closure_residual_m * 1e3,
                     "out": str(args.out),
                 }
@@ -94,5 +108,7 @@ def run(args: argparse.Namespace) -> int:
     for name, value in zip(names, mm(readings)):
         print(f"{name:12} {value:12.6f}")
     postures = len(measurement.design(geometry).postures)
+    if args.gauge_force != 0.0:
+        print(f"gauge force {args.gauge_force:g} N: readings include the legs' elastostatic yield (bar 1 touched)")
     print(f"largest closure residual over the {postures} postures: {experiment.closure_residual_m * 1e3:.2e} mm")
     return 0

@@ -75,3 +75,14 @@ def gauge_force_bias(geometry: Geometry = PROTOTYPE, force_N: float = 1.0) -> li
         there = yielding(posture, leg, direction, where)
         out.append(GaugeForceBias(name, posture, zero, there, (there[0] - zero[0], there[1] - zero[1])))
     return out
+
+
+def reading_bias(geometry: Geometry = PROTOTYPE, force_N: float = 1.0) -> np.ndarray:
+    """The bias [m] of the paper's twelve readings (``READINGS`` order) for a gauge force ``force_N``.
+
+    Each gauge's tip touches bar 1 of its leg and pushes along the gauge's +axis (the
+    world axis the reading measures), so the touched point moves along +axis by its
+    compliance times the force, and the reading (posture minus Zero) by
+    :attr:`GaugeForceBias.bias_m` of bar 1.
+    """
+    return np.array([row.bias_m[0] for row in gauge_force_bias(geometry, force_N)])

@@ -115,7 +115,11 @@ HEADER_KEYS: dict[str, tuple[str | None, Callable[[str, str], object], str]] = {
     "stroke_max_mm": ("stroke_max", _number_mm, "TCP stroke of the Max postures [mm]"),
     "stroke_min_mm": ("stroke_min", _number_mm, "TCP stroke of the Min postures [mm]"),
     "sigma_mm": ("sigma", _positive_mm, "std of one raw gauge reading's noise [mm], when known"),
-    "gauge_force_n": ("gauge_force", _newtons, "force of each gauge's spring on the leg [N]; only 0 (the rigid model)"),
+    "gauge_force_n": (
+        "gauge_force",
+        _newtons,
+        "force of each gauge's spring on the leg [N] (orthoglide simulate --gauge-force; the fit does not model its bias)",
+    ),
     "protocol": (
         "protocol",
         _protocol,
@@ -139,9 +143,11 @@ class MeasurementModel:
         sigma: Std of one raw reading's noise [m] if known, else None.
         protocol: A general protocol (:class:`~orthoglide_pin.study.protocol.Protocol`) the
             readings follow instead of the paper's twelve; midline gauges only.
-        gauge_force: Force of each gauge's spring on its leg [N]. The readings' model is
-            rigid (weightless gauges): a non-zero force is refused until an elastostatic
-            gauge model predicts the deflection it causes.
+        gauge_force: Force of each gauge's spring on its leg [N], pushing along the
+            gauge's +axis. Simulated readings include the leg's elastostatic yield
+            (:func:`orthoglide_pin.study.gauge_force.reading_bias`, the paper's twelve
+            midline readings at the leg's middle only); the fit (:meth:`readings`,
+            :meth:`jacobian`) stays rigid and does not model that bias.
     """
 
     gauge_model: str = "midline"
@@ -154,10 +160,12 @@ class MeasurementModel:
     gauge_force: float = 0.0
 
     def __post_init__(self) -> None:
-        if self.gauge_force != 0.0:
+        if not (math.isfinite(self.gauge_force) and self.gauge_force >= 0.0):
+            raise MeasurementModelError(f"gauge force must be a finite, non-negative force [N], got {self.gauge_force}")
+        if self.gauge_force != 0.0 and (self.protocol is not None or self.gauge_model != "midline" or self.gauge_fraction != 0.5):
             raise MeasurementModelError(
-                f"gauge force {self.gauge_force:g} N: the readings' model is rigid (weightless gauges) and cannot predict "
-                "the legs' deflection under a gauge force; only gauge_force_n: 0 is supported"
+                f"gauge force {self.gauge_force:g} N: its bias is modelled for the paper's twelve midline readings at the "
+                "leg's middle only (no protocol, bar_surface or gauge fraction other than 0.5)"
             )
         if self.protocol is not None:
             if self.gauge_model != "midline":
@@ -200,6 +208,8 @@ class MeasurementModel:
         out["stroke_min_mm"] = f"{self.strokes(geometry)[1] * 1e3:.12g}"
         if self.sigma is not None:
             out["sigma_mm"] = f"{self.sigma * 1e3:.12g}"
+        if self.gauge_force != 0.0:
+            out["gauge_force_n"] = f"{self.gauge_force:.12g}"
         if source:
             out["source"] = " ".join(source.split())
         return out
@@ -214,6 +224,8 @@ class MeasurementModel:
             text = f"gauges reading the leg's midline at {self.gauge_fraction:g} of the leg"
         if self.stroke_max is not None:
             text += f", Max/Min strokes {self.stroke_max * 1e3:+g}/{self.stroke_min * 1e3:+g} mm"
+        if self.gauge_force != 0.0:
+            text += f", gauge force {self.gauge_force:g} N (its bias on the readings is not modelled by the fit)"
         return text
 
     def to_json(self) -> dict:
@@ -226,6 +238,7 @@ class MeasurementModel:
             "stroke_min_mm": None if self.stroke_min is None else self.stroke_min * 1e3,
             "sigma_mm": None if self.sigma is None else self.sigma * 1e3,
             "protocol": None if self.protocol is None else self.protocol.to_mm(),
+            "gauge_force_n": self.gauge_force,
         }
 
     # ---- the model --------------------------------------------------------------
