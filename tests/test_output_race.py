@@ -17,29 +17,9 @@ from pathlib import Path
 
 from orthoglide_pin.files import FOLDER_MARKER
 
+from .utils import read_until, start_cli
+
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def start(cwd: Path, *args: str) -> subprocess.Popen:
-    return subprocess.Popen(
-        [sys.executable, "-m", "orthoglide_pin", *args],
-        cwd=cwd,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        env={**os.environ, "PYTHONPATH": str(ROOT)},
-    )
-
-
-def read_until(stream, marker: str) -> str:
-    """Characters of ``stream`` up to ``marker`` (progress lines end without a newline)."""
-    seen = ""
-    while marker not in seen:
-        char = stream.read(1)
-        if not char:
-            break
-        seen += char
-    return seen
 
 
 def tree(folder: Path) -> list[str]:
@@ -48,7 +28,7 @@ def tree(folder: Path) -> list[str]:
 
 
 def test_two_concurrent_reports_on_one_folder_one_wins_and_nothing_is_lost(tmp_path):
-    first = start(tmp_path, "report", "--quick", "--out", "rep")
+    first = start_cli(tmp_path, "report", "--quick", "--out", "rep")
     stopped = False
     try:
         seen = read_until(first.stderr, "[1/")  # the event: the folder is reserved (new_folder)

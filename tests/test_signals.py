@@ -6,40 +6,16 @@ command prints (a progress line), signals it, and looks only at that folder and 
 
 from __future__ import annotations
 
-import os
 import signal
-import subprocess
-import sys
-from pathlib import Path
 
 import pytest
 
-
-def start(cwd, *args: str) -> subprocess.Popen:
-    return subprocess.Popen(
-        [sys.executable, "-m", "orthoglide_pin", *args],
-        cwd=cwd,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        env={**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])},
-    )
-
-
-def read_until(stream, marker: str) -> str:
-    """Characters of ``stream`` up to ``marker`` (the progress lines end without a newline)."""
-    seen = ""
-    while marker not in seen:
-        char = stream.read(1)
-        if not char:
-            break
-        seen += char
-    return seen
+from .utils import read_until, start_cli
 
 
 @pytest.mark.parametrize("signum, code", [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
 def test_a_signal_during_report_leaves_nothing_and_no_traceback(tmp_path, signum, code):
-    proc = start(tmp_path, "report", "--quick", "--out", "rep")
+    proc = start_cli(tmp_path, "report", "--quick", "--out", "rep")
     try:
         seen = read_until(proc.stderr, "[2/")  # the event: the run is under way, files being made
         assert "[2/" in seen, seen
@@ -65,7 +41,7 @@ def test_a_signal_during_report_keeps_the_previous_report(tmp_path):
     old.mkdir()
     (old / "report.md").write_text("previous")
     (old / FOLDER_MARKER).write_text('{"files": ["report.md"]}')
-    proc = start(tmp_path, "report", "--quick", "--force", "--out", "rep")
+    proc = start_cli(tmp_path, "report", "--quick", "--force", "--out", "rep")
     try:
         assert "[2/" in read_until(proc.stderr, "[2/")
         proc.send_signal(signal.SIGTERM)

@@ -2,6 +2,11 @@
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
+from pathlib import Path
+
 import numpy as np
 
 from orthoglide_pin import PROTOTYPE, Geometry
@@ -22,3 +27,26 @@ def finite_difference(f, x: np.ndarray, eps: float) -> np.ndarray:
         e[k] = eps
         cols.append((np.asarray(f(x + e)) - np.asarray(f(x - e))) / (2 * eps))
     return np.stack(cols, axis=-1)
+
+
+def start_cli(cwd: str | Path, *args: str) -> subprocess.Popen:
+    """``python -m orthoglide_pin ARGS`` as a child process of the test, in ``cwd``, text pipes."""
+    return subprocess.Popen(
+        [sys.executable, "-m", "orthoglide_pin", *args],
+        cwd=cwd,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env={**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])},
+    )
+
+
+def read_until(stream, marker: str) -> str:
+    """Characters of ``stream`` up to ``marker`` (progress lines end without a newline)."""
+    seen = ""
+    while marker not in seen:
+        char = stream.read(1)
+        if not char:
+            break
+        seen += char
+    return seen
