@@ -1,4 +1,4 @@
-"""Output files and folders that never destroy what this run did not create.
+"""Reading the user's text files, and output files and folders that never destroy what this run did not create.
 
 The rules, in one place:
 
@@ -40,6 +40,28 @@ _TMP_PREFIX = ".orthoglide-"  # short: a target name of 255 bytes still gets a t
 
 class OutputError(OrthoglideError):
     """An output file or folder cannot be written, or may not be replaced."""
+
+
+def read_user_text(path: str | Path, error: type[OrthoglideError], what: str = "") -> str:
+    """The text of a user's input file: UTF-8, a byte-order mark (Windows editors, Excel's CSV) accepted.
+
+    Args:
+        path: The file.
+        error: The error class to raise (e.g. ``GeometryError``).
+        what: Words naming the kind of file in the message (``"geometry file "``).
+
+    Raises:
+        error: one line naming the file: unreadable, or not UTF-8 (with the offending byte).
+    """
+    path = Path(path)
+    try:
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise error(f"cannot read {what}{path}: {exc.strerror}") from None
+    try:
+        return raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise error(f"{path}: not a UTF-8 text file (byte {raw[exc.start]:#04x} at offset {exc.start})") from None
 
 
 def _why(exc: OSError) -> str:

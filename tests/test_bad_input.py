@@ -13,7 +13,7 @@ import pytest
 
 from orthoglide_pin import PROTOTYPE
 from orthoglide_pin.cli import main
-from orthoglide_pin.errors import ActuatorRangeError, GeometryError, UnreachableError
+from orthoglide_pin.errors import ActuatorRangeError, GeometryError, OrthoglideError, UnreachableError
 from orthoglide_pin.machine.gauges import READINGS
 from orthoglide_pin.machine.geometry import MAX_ERROR_ANGLE, load_geometry
 from orthoglide_pin.machine.pss import PSSModel
@@ -227,3 +227,43 @@ def test_an_angle_past_the_limit_says_what_is_allowed(tmp_path):
     path.write_text("axis_tilt_deg: [[10.5, 0], [0, 0], [0, 0]]\n")
     with pytest.raises(GeometryError, match=r"axis_tilt of leg x is \[10\.5, 0\] deg: exceeds the accepted \+-10 deg"):
         load_geometry(path)
+
+
+def _readers():
+    from orthoglide_pin.study.measurements import read_readings
+    from orthoglide_pin.study.protocol import load_protocol
+    from orthoglide_pin.study.target_files import read_targets
+
+    return {
+        "geometry": load_geometry,
+        "readings": read_readings,
+        "protocol": lambda path: load_protocol(path, PROTOTYPE),
+        "targets": read_targets,
+    }
+
+
+@pytest.mark.parametrize("kind", ["geometry", "readings", "protocol", "targets"])
+def test_every_input_file_kind_names_the_first_byte_that_is_not_utf8(tmp_path, kind):
+    # One reader for every user file: the message names the file, the byte and its offset.
+    path = tmp_path / "input"
+    path.write_bytes(b"ok\n\xe9t\xe9\n")  # Latin-1, first non-UTF-8 byte at offset 3
+    with pytest.raises(OrthoglideError) as info:
+        _readers()[kind](path)
+    assert str(info.value) == f"{path}: not a UTF-8 text file (byte 0xe9 at offset 3)"
+
+
+@pytest.mark.parametrize("kind", ["geometry", "readings", "protocol", "targets"])
+def test_every_input_file_kind_says_which_file_it_cannot_read(tmp_path, kind):
+    missing = tmp_path / "absent.txt"
+    with pytest.raises(OrthoglideError, match=r"^cannot read .*absent\.txt: No such file or directory$"):
+        _readers()[kind](missing)
+
+
+def test_a_target_file_with_a_byte_order_mark_reads_as_without(tmp_path):
+    from orthoglide_pin.study.target_files import read_targets
+
+    text = "x_mm,y_mm,z_mm\n1.5,-2,0\n"
+    plain, marked = tmp_path / "plain.csv", tmp_path / "bom.csv"
+    plain.write_text(text, encoding="utf-8")
+    marked.write_bytes(b"\xef\xbb\xbf" + text.encode())
+    np.testing.assert_array_equal(read_targets(marked), read_targets(plain))

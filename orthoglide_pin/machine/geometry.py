@@ -25,6 +25,7 @@ from typing import Any
 import yaml
 
 from ..errors import GeometryError
+from ..files import read_user_text
 from ..numbers import PLAIN_NUMBER
 from .stiffness import DEFAULT_STIFFNESS, StiffnessModel, stiffness_from_dict, stiffness_to_dict
 
@@ -303,14 +304,7 @@ def load_geometry(path: str | Path) -> Geometry:
     (:func:`orthoglide_pin.machine.stiffness.stiffness_from_dict`). Unknown keys are an error.
     """
     path = Path(path)
-    try:
-        raw = path.read_bytes()
-    except OSError as exc:
-        raise GeometryError(f"cannot read geometry file {path}: {exc.strerror}") from None
-    try:
-        text = raw.decode("utf-8-sig")  # a byte-order mark (Windows editors) is accepted
-    except UnicodeDecodeError as exc:
-        raise GeometryError(f"{path}: not a UTF-8 text file (byte {raw[exc.start]:#04x} at offset {exc.start})") from None
+    text = read_user_text(path, GeometryError, "geometry file ")
     try:
         data = yaml.load(text, Loader=StrictLoader)  # noqa: S506 - a SafeLoader subclass
     except yaml.YAMLError as exc:

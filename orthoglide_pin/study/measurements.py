@@ -27,7 +27,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ..errors import OrthoglideError
-from ..files import write_text_atomically
+from ..files import read_user_text, write_text_atomically
 from ..machine.gauges import READINGS
 from ..numbers import parse_decimal
 from .measurement_model import MeasurementModel, parse_header
@@ -78,16 +78,7 @@ def _listing(names) -> str:
 def read_readings(path: str | Path) -> np.ndarray:
     """Twelve readings [m] from a CSV file (mm)."""
     path = Path(path)
-    return parse_readings(_read_text(path), str(path))
-
-
-def _read_text(path: Path) -> str:
-    try:
-        return path.read_text(encoding="utf-8-sig")  # a byte-order mark (Excel's UTF-8 CSV) is accepted
-    except OSError as exc:
-        raise MeasurementError(f"cannot read {path}: {exc.strerror}") from None
-    except UnicodeDecodeError:
-        raise MeasurementError(f"{path}: not a UTF-8 text file") from None
+    return parse_readings(read_user_text(path, MeasurementError), str(path))
 
 
 class ReadingsFile(NamedTuple):
@@ -126,7 +117,7 @@ def parse_readings_file(text: str, source: str = "readings") -> ReadingsFile:
 def read_readings_file(path: str | Path) -> ReadingsFile:
     """Readings [m] and the measurement header of a CSV file."""
     path = Path(path)
-    return parse_readings_file(_read_text(path), str(path))
+    return parse_readings_file(read_user_text(path, MeasurementError), str(path))
 
 
 def format_readings(

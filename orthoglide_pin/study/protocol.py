@@ -40,7 +40,7 @@ import numpy as np
 import yaml
 
 from ..errors import OrthoglideError
-from ..files import write_text_atomically
+from ..files import read_user_text, write_text_atomically
 from ..machine.gauges import READINGS, ExperimentDesign, gauge_reading, reading_axes
 from ..machine.geometry import Geometry
 from .feasibility import GaugeLimits, check_protocol_feasible
@@ -229,12 +229,7 @@ def load_protocol(path: str | Path, geometry: Geometry) -> tuple[Protocol, Gauge
             displacement and the limit), or an unreachable posture.
     """
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ProtocolError(f"cannot read protocol file {path}: {exc.strerror}") from None
-    except UnicodeDecodeError:
-        raise ProtocolError(f"{path}: not a UTF-8 text file") from None
+    text = read_user_text(path, ProtocolError, "protocol file ")
     try:
         data = yaml.safe_load(text)
     except yaml.YAMLError as exc:

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import OrthoglideError
-from ..files import write_text_atomically
+from ..files import read_user_text, write_text_atomically
 from .compensation import Compensation
 
 TARGET_COLUMNS = ("x_mm", "y_mm", "z_mm")
@@ -65,13 +65,7 @@ def parse_targets(text: str, source: str = "targets") -> np.ndarray:
 def read_targets(path: str | Path) -> np.ndarray:
     """Targets [m] from a CSV file in mm."""
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise TargetFileError(f"cannot read {path}: {exc.strerror}") from None
-    except UnicodeDecodeError:
-        raise TargetFileError(f"{path}: not a UTF-8 text file") from None
-    return parse_targets(text, str(path))
+    return parse_targets(read_user_text(path, TargetFileError), str(path))
 
 
 def format_commands(results: Sequence[Compensation], comment: str | None = None) -> str:
