@@ -17,7 +17,7 @@ from pathlib import Path
 
 from orthoglide_pin.files import FOLDER_MARKER
 
-from .utils import read_until, start_cli
+from .utils import owned, read_until, start_cli
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -28,13 +28,10 @@ def tree(folder: Path) -> list[str]:
 
 
 def test_two_concurrent_reports_on_one_folder_one_wins_and_nothing_is_lost(tmp_path):
-    first = start_cli(tmp_path, "report", "--quick", "--out", "rep")
-    stopped = False
-    try:
+    with owned(start_cli(tmp_path, "report", "--quick", "--out", "rep")) as first:
         seen = read_until(first.stderr, "[1/")  # the event: the folder is reserved (new_folder)
         assert "[1/" in seen, seen + first.stderr.read()
-        first.send_signal(signal.SIGSTOP)  # hold the winner inside its run
-        stopped = True
+        first.send_signal(signal.SIGSTOP)  # hold the winner inside its run (owned() kills it if the test fails)
         reserved = tmp_path / "rep"
         assert reserved.is_dir() and list(reserved.iterdir()) == []  # reserved, still empty
         before = tree(tmp_path)  # the reservation and the winner's private work folder
@@ -57,18 +54,9 @@ def test_two_concurrent_reports_on_one_folder_one_wins_and_nothing_is_lost(tmp_p
         assert reserved.is_dir() and list(reserved.iterdir()) == []
 
         first.send_signal(signal.SIGCONT)
-        stopped = False
         first.wait(timeout=300)
         err = seen + first.stderr.read()
         out = first.stdout.read()
-    finally:
-        if stopped:
-            first.send_signal(signal.SIGCONT)
-        if first.poll() is None:
-            first.kill()
-            first.wait()
-        first.stdout.close()
-        first.stderr.close()
     assert first.returncode == 0, err
     assert "wrote rep/report.md" in out
     # The winner's folder is whole: every file its marker lists is there, and nothing else.

@@ -10,24 +10,17 @@ import signal
 
 import pytest
 
-from .utils import read_until, start_cli
+from .utils import owned, read_until, start_cli
 
 
 @pytest.mark.parametrize("signum, code", [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
 def test_a_signal_during_report_leaves_nothing_and_no_traceback(tmp_path, signum, code):
-    proc = start_cli(tmp_path, "report", "--quick", "--out", "rep")
-    try:
+    with owned(start_cli(tmp_path, "report", "--quick", "--out", "rep")) as proc:
         seen = read_until(proc.stderr, "[2/")  # the event: the run is under way, files being made
         assert "[2/" in seen, seen
         proc.send_signal(signum)
         proc.wait(timeout=120)
         err = seen + proc.stderr.read()  # not communicate(): it would skip what read() buffered
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-        proc.stdout.close()
-        proc.stderr.close()
     assert proc.returncode == code, err
     assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
     assert err.rstrip().splitlines()[-1].startswith("orthoglide: error: ")
@@ -41,17 +34,10 @@ def test_a_signal_during_report_keeps_the_previous_report(tmp_path):
     old.mkdir()
     (old / "report.md").write_text("previous")
     (old / FOLDER_MARKER).write_text('{"files": ["report.md"]}')
-    proc = start_cli(tmp_path, "report", "--quick", "--force", "--out", "rep")
-    try:
+    with owned(start_cli(tmp_path, "report", "--quick", "--force", "--out", "rep")) as proc:
         assert "[2/" in read_until(proc.stderr, "[2/")
         proc.send_signal(signal.SIGTERM)
         proc.wait(timeout=120)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-        proc.stdout.close()
-        proc.stderr.close()
     assert proc.returncode == 143
     assert sorted(p.name for p in tmp_path.iterdir()) == ["rep"]
     assert (old / "report.md").read_text() == "previous"

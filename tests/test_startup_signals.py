@@ -19,6 +19,8 @@ from pathlib import Path
 
 import pytest
 
+from .utils import owned
+
 ROOT = Path(__file__).resolve().parents[1]
 
 CHILD = """
@@ -49,7 +51,7 @@ sys.exit(orthoglide_pin.entry.run())
     ],
 )
 def test_a_signal_before_main_runs_ends_in_one_line(tmp_path, held, signum, code, args):
-    proc = subprocess.Popen(
+    child = subprocess.Popen(
         [sys.executable, "-c", CHILD, held, *args],
         cwd=tmp_path,
         stdin=subprocess.PIPE,
@@ -58,14 +60,10 @@ def test_a_signal_before_main_runs_ends_in_one_line(tmp_path, held, signum, code
         text=True,
         env={**os.environ, "PYTHONPATH": str(ROOT)},
     )
-    try:
+    with owned(child) as proc:
         assert proc.stdout.readline() == f"importing {held}\n"  # the event: inside the window
         proc.send_signal(signum)
         out, err = proc.communicate(timeout=60)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
     assert proc.returncode == code, err
     assert out == ""
     lines = err.strip().splitlines()

@@ -16,6 +16,8 @@ from orthoglide_pin.errors import OrthoglideError
 from orthoglide_pin.machine.gauges import READINGS
 from orthoglide_pin.machine.postures import tcp_position
 
+from .utils import owned, read_until, start_cli
+
 viewer = pytest.importorskip("orthoglide_pin.viewer")
 
 
@@ -215,31 +217,14 @@ def wait_until_gone(processes: list, timeout: float = 30.0) -> list:
 
 
 def start_view(*options: str) -> subprocess.Popen:
-    import sys
-
-    return subprocess.Popen(
-        [sys.executable, "-m", "orthoglide_pin", "view", *options],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
-
-
-def read_until(stream, marker: str) -> str:
-    """Lines of ``stream`` up to the first holding ``marker`` (or its end)."""
-    lines = []
-    for line in stream:
-        lines.append(line)
-        if marker in line:
-            break
-    return "".join(lines)
+    """``orthoglide view OPTIONS`` as the test's child (it writes nothing without ``--html``)."""
+    return start_cli(Path(__file__).parent, "view", *options)
 
 
 def test_live_view_serves_until_ctrl_c_then_shuts_the_server_down():
     import signal
 
-    proc = start_view("--posture", "YMin")
-    try:
+    with owned(start_view("--posture", "YMin")) as proc:
         text = read_until(proc.stdout, "Ctrl-C")  # the event: the URL is announced
         assert re.search(r"meshcat scene at http://127\.0\.0\.1:\d+/static/ \(posture: YMin\)", text), text
         servers = [c for c in children(proc.pid) if "meshcat" in " ".join(c.cmdline())]
@@ -248,12 +233,6 @@ def test_live_view_serves_until_ctrl_c_then_shuts_the_server_down():
         assert proc.wait(timeout=60) == 0
         assert "Traceback" not in proc.stderr.read()
         assert wait_until_gone(servers) == []
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-        proc.stdout.close()
-        proc.stderr.close()
 
 
 @pytest.mark.parametrize("signum", ["SIGINT", "SIGTERM"])
@@ -264,28 +243,22 @@ def test_a_signal_while_the_server_starts_leaves_no_server_and_no_traceback(sign
 
     import psutil
 
-    proc = start_view("--posture", "Zero")
-    try:
-        servers: list = []
-        while not servers and proc.poll() is None:  # the event: a server child appears
-            servers = [c for c in children(proc.pid) if "meshcat" in " ".join(c.cmdline())]
-            time.sleep(0.002)  # a polling interval, not a wait for something to have happened
-        proc.send_signal(getattr(signal, signum))
-        code = proc.wait(timeout=60)
-        err = proc.stderr.read()
-        assert code in (0, 128 + getattr(signal, signum)), err  # 0: it was already serving
-        assert "Traceback" not in err, err
-        assert wait_until_gone(servers) == [], "a meshcat server outlived the command"
-        for server in servers:
-            assert not server.is_running()
-    except psutil.NoSuchProcess:  # a server that ended while being inspected: fine
-        pass
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-        proc.stdout.close()
-        proc.stderr.close()
+    with owned(start_view("--posture", "Zero")) as proc:
+        try:
+            servers: list = []
+            while not servers and proc.poll() is None:  # the event: a server child appears
+                servers = [c for c in children(proc.pid) if "meshcat" in " ".join(c.cmdline())]
+                time.sleep(0.002)  # a polling interval, not a wait for something to have happened
+            proc.send_signal(getattr(signal, signum))
+            code = proc.wait(timeout=60)
+            err = proc.stderr.read()
+            assert code in (0, 128 + getattr(signal, signum)), err  # 0: it was already serving
+            assert "Traceback" not in err, err
+            assert wait_until_gone(servers) == [], "a meshcat server outlived the command"
+            for server in servers:
+                assert not server.is_running()
+        except psutil.NoSuchProcess:  # a server that ended while being inspected: fine
+            pass
 
 
 def test_the_server_dies_with_its_parent_even_on_sigkill():
@@ -300,14 +273,8 @@ def test_the_server_dies_with_its_parent_even_on_sigkill():
         "print(server.process.pid, flush=True)\n"
         "import time; time.sleep(600)\n"
     )
-    proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
-    try:
+    with owned(subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)) as proc:
         server = psutil.Process(int(proc.stdout.readline()))
         proc.send_signal(signal.SIGKILL)
         proc.wait(timeout=30)
         assert wait_until_gone([server]) == [], "the meshcat server survived its parent's SIGKILL"
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-        proc.stdout.close()

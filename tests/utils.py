@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
 import subprocess
 import sys
@@ -39,6 +40,21 @@ def start_cli(cwd: str | Path, *args: str) -> subprocess.Popen:
         text=True,
         env={**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])},
     )
+
+
+@contextlib.contextmanager
+def owned(proc: subprocess.Popen):
+    """The test's own child process: killed if still running, reaped, and its pipes closed,
+    however the test ends."""
+    try:
+        yield proc
+    finally:
+        if proc.poll() is None:
+            proc.kill()  # SIGKILL ends a stopped (SIGSTOP) process too
+        proc.wait()
+        for pipe in (proc.stdin, proc.stdout, proc.stderr):
+            if pipe is not None:
+                pipe.close()
 
 
 def read_until(stream, marker: str) -> str:
