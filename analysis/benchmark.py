@@ -22,12 +22,13 @@ measured in the same process. Nothing here is asserted by a test.
   ``python -X importtime`` reports (sum of the self times, best of the repeats), against
   importing only what they cannot do without (argparse; numpy and Pinocchio);
 * a Machine's geometry change written into its Pinocchio model, against building the
-  model from the regenerated URDF;
+  model from the regenerated URDF; and the same for the elastostatic (VJM) model
+  (``ElastostaticModel.set_geometry`` against a fresh ``ElastostaticModel``);
 * the report's Monte Carlo: 1000 noisy experiments identified by one stacked
   Gauss-Newton, against one scipy ``least_squares`` per trial on the same trials;
 * ``orthoglide report`` (default settings): total time, each section's time, and the
-  number of Pinocchio model builds (``pin.buildModelFromXML`` calls) and visual-geometry
-  builds during it.
+  number of Pinocchio model builds (``pin.buildModelFromXML`` calls, and VJM models
+  built in code by ``build_vjm``) and visual-geometry builds during it.
 
 Usage: ``python -m analysis.benchmark [--geometries N] [--trials N] [--report default|quick|none] [--json]``
 """
@@ -59,6 +60,7 @@ from orthoglide_pin.machine.gauges import full_model_readings  # noqa: E402
 from orthoglide_pin.machine.geometry import PARAMETERS  # noqa: E402
 from orthoglide_pin.machine.postures import POSTURES, commanded_actuators  # noqa: E402
 from orthoglide_pin.machine.pss import PSSModel  # noqa: E402
+from orthoglide_pin.machine.vjm import vjm_builds  # noqa: E402
 from orthoglide_pin.report import QUICK, ReportSettings, write_report  # noqa: E402
 from orthoglide_pin.study.batch_identification import identify_pss_batch  # noqa: E402
 from orthoglide_pin.study.comparison import random_six_parameter_geometry  # noqa: E402
@@ -273,6 +275,22 @@ def time_machine_update(geometries, repeat: int) -> dict:
     return {"update_s": best_update, "build_s": best_build}
 
 
+def time_vjm_update(geometries, repeat: int) -> dict:
+    """Seconds per geometry change of the elastostatic model: in place and by a fresh build."""
+    model = ElastostaticModel(PROTOTYPE)
+    best_update = best_build = float("inf")
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        for g in geometries:
+            model.set_geometry(g)
+        best_update = min(best_update, (time.perf_counter() - t0) / len(geometries))
+        t0 = time.perf_counter()
+        for g in geometries:
+            ElastostaticModel(g)
+        best_build = min(best_build, (time.perf_counter() - t0) / len(geometries))
+    return {"update_s": best_update, "build_s": best_build}
+
+
 def time_monte_carlo(trials: int, seed: int, sigma_mm: float = 0.01) -> dict:
     """The report's Monte Carlo on the same noisy trials: batched fit and scipy per trial."""
     rng = np.random.default_rng(seed)
@@ -308,6 +326,7 @@ def time_report(settings: ReportSettings, folder: Path | None = None) -> dict:
         return build_visual(*args, **kwargs)
 
     pin.buildModelFromXML, pin.buildGeomFromUrdfString = counted_model, counted_visual
+    vjm_before = vjm_builds()
     try:
         with tempfile.TemporaryDirectory(dir=folder) as tmp:
             t0 = time.perf_counter()
@@ -316,7 +335,13 @@ def time_report(settings: ReportSettings, folder: Path | None = None) -> dict:
             sections = json.loads((out / "report.json").read_text())["sections"]
     finally:
         pin.buildModelFromXML, pin.buildGeomFromUrdfString = build_model, build_visual
-    return {"total_s": total, "model_builds": counts["model"], "visual_builds": counts["visual"], "sections": sections}
+    return {
+        "total_s": total,
+        "model_builds": counts["model"],
+        "vjm_builds": vjm_builds() - vjm_before,
+        "visual_builds": counts["visual"],
+        "sections": sections,
+    }
 
 
 def run(
@@ -342,6 +367,7 @@ def run(
     design = time_design()
     start = time_start(repeat)
     update = time_machine_update([s.omodel.geometry for s, _ in err], repeat)
+    vjm_update = time_vjm_update([s.omodel.geometry for s, _ in err], repeat)
     mc = time_monte_carlo(trials, seed)
     rows = [
         {"what": "closure, six-parameter geometries (package)", "value": rate_six, "unit": "solves/s", "note": f"{it_six:.2f} iterations"},
@@ -434,6 +460,13 @@ def run(
             "note": "with visual geometry, as OrthoglideModel.from_geometry does",
         },
         {
+            "what": "geometry change, elastostatic (VJM) model in place (placements, inertias, anchors, springs)",
+            "value": vjm_update["update_s"] * 1e3,
+            "unit": "ms",
+            "note": f"{vjm_update['build_s'] / vjm_update['update_s']:.1f}x faster than a fresh ElastostaticModel "
+            f"({vjm_update['build_s'] * 1e3:.2f} ms)",
+        },
+        {
             "what": f"Monte Carlo, {mc['trials']} noisy experiments identified (stacked Gauss-Newton)",
             "value": mc["batch_s"],
             "unit": "s",
@@ -462,6 +495,12 @@ def run(
                 "value": rep["model_builds"],
                 "unit": "builds",
                 "note": f"{rep['visual_builds']} visual-geometry build(s)",
+            },
+            {
+                "what": "VJM (elastostatic) model builds during the report",
+                "value": rep["vjm_builds"],
+                "unit": "builds",
+                "note": "built in code by build_vjm, not from URDF",
             },
         ]
     result = {"machine": machine(), "geometries": geometries, "postures_per_geometry": len(POSTURES), "rows": rows}

@@ -279,7 +279,7 @@ def test_machine_owns_its_elastostatic_model():
     assert machine.elastostatics is model
     tilted = OVER_CONSTRAINED["axis_tilt_x_a"]
     machine.set_geometry(tilted)
-    assert machine.elastostatics is not model and machine.elastostatics.geometry == tilted
+    assert machine.elastostatics is model and model.geometry == tilted  # updated in place, not rebuilt
 
 
 def test_a_mobile_mechanism_is_a_singular_kkt_system():

@@ -23,10 +23,10 @@ from typing import NamedTuple
 import numpy as np
 import pinocchio as pin
 
-from ..closedchain.elastostatics import NO_LOAD, ElastostaticSolver, Equilibrium, FrameLoad, Loads
+from ..closedchain.elastostatics import NO_LOAD, ElastostaticSolver, Equilibrium, FrameLoad, Loads, Spring
 from ..errors import ElastostaticError
 from .geometry import LEGS, Geometry
-from .vjm import UNIT_FACTORS, SpringFactors, VJMModel, build_vjm, initial_guess
+from .vjm import UNIT_FACTORS, SpringFactors, VJMModel, build_vjm, initial_guess, update_vjm
 
 #: Standard gravity [m/s^2]; the default direction is -z of the world frame.
 STANDARD_GRAVITY = 9.80665
@@ -155,6 +155,27 @@ class ElastostaticModel:
         self._tcp = self.vjm.chain.frame_id("tcp")
         self._actuators = self.vjm.chain.actuated_q
 
+    @property
+    def factors(self) -> SpringFactors:
+        """The factors on the springs."""
+        return self.vjm.factors
+
+    def set_geometry(self, geometry: Geometry, factors: SpringFactors | None = None) -> None:
+        """Make this the model of ``geometry`` (and of new spring ``factors``), in place.
+
+        No model is built: :func:`~orthoglide_pin.machine.vjm.update_vjm` writes the
+        placements, inertias, limits, anchors and springs into the existing Pinocchio
+        model and constraints, and the new stiffness matrices go into the solver.
+
+        Raises:
+            GeometryError: non-positive or non-finite factors (the model is unchanged).
+        """
+        if geometry == self.geometry and (factors is None or factors == self.vjm.factors):
+            return
+        self.vjm = update_vjm(self.vjm, geometry, factors)
+        self.geometry = geometry
+        _write_springs(self.solver, self.vjm.springs)
+
     def frame_id(self, name: str) -> int:
         """Index of a frame of the VJM model (``tcp``, ``x_B``, ``y_bar1_mid``, ...)."""
         return self.vjm.chain.frame_id(name)
@@ -237,3 +258,24 @@ class ElastostaticModel:
         if values[0] <= 0.0:
             raise ElastostaticError("the translational stiffness is not positive definite: a singular posture")
         return CartesianStiffness(K, C, Kt, values, vectors)
+
+
+def _write_springs(solver: ElastostaticSolver, springs: Sequence[Spring]) -> None:
+    """Put new stiffness matrices of the same spring joints into a solver, as its constructor does.
+
+    The generic solver assembles ``K`` once in its constructor; building a new solver
+    would also create three ``pin.Data`` (most of its cost). ``tests/test_vjm_update.py``
+    compares every attribute of the updated solver with a freshly constructed one.
+    """
+    if [s.name for s in springs] != [s.name for s in solver.springs] or any(
+        not np.array_equal(a.v, b.v) for a, b in zip(springs, solver.springs)
+    ):
+        raise ElastostaticError("new springs must act on the same joints as the old ones")
+    K = np.zeros_like(solver.K)
+    for spring in springs:
+        K[np.ix_(spring.v, spring.v)] += spring.stiffness
+    free = solver.free
+    solver.springs = tuple(springs)
+    solver.K = K
+    solver._K_free = K[np.ix_(free, free)]
+    solver._kkt[: solver.n_free, : solver.n_free] = solver._K_free

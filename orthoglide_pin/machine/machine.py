@@ -10,7 +10,9 @@ does not parse a URDF again: the new joint placements, fixed-frame placements, m
 link inertias, actuator limits and constraint anchors are written into the existing
 ``pin.Model`` (see :mod:`orthoglide_pin.machine.placements`), and every cache is
 dropped. ``tests/test_machine.py`` checks the updated model against one parsed from the
-regenerated URDF.
+regenerated URDF. The elastostatic (VJM) model, once built (:attr:`Machine.elastostatics`),
+is updated in place too, on every geometry change: the same object stays the model of
+the current geometry (``tests/test_vjm_update.py`` checks it against fresh builds).
 
 Study code keeps what it derives from the machine in :meth:`Machine.memo` (for example
 the reading sensitivity), which is dropped with the other caches when the geometry
@@ -66,6 +68,7 @@ class Machine:
         self._actuator_q = [self.model.joints[self.model.getJointId(n)].idx_q for n in actuated_joints()]
         self._geometry = geometry
         self._memo: dict[Any, Any] = {}
+        self._elastostatics: ElastostaticModel | None = None
         self._check_placements_cover_model()
 
     # ---- geometry ----------------------------------------------------------
@@ -92,6 +95,8 @@ class Machine:
         self.omodel.geometry = geometry
         self.solver.geometry_changed()
         self._memo.clear()
+        if self._elastostatics is not None:
+            self._elastostatics.set_geometry(geometry)
 
     def parameter_vector(self, names: Sequence[str] = tuple(PARAMETERS)) -> np.ndarray:
         """Values of named parameters of the current geometry (SI: m, rad)."""
@@ -131,15 +136,17 @@ class Machine:
 
     @property
     def elastostatics(self) -> ElastostaticModel:
-        """The elastostatic (VJM) model of the current geometry, built once per geometry.
+        """The elastostatic (VJM) model of the current geometry, built on first use, once per machine.
 
         Its own Pinocchio model with the virtual springs of ``geometry.stiffness``
-        (:mod:`orthoglide_pin.machine.elastostatics`); rebuilt, not updated in place, when
-        the geometry changes.
+        (:mod:`orthoglide_pin.machine.elastostatics`); every later geometry change writes
+        into it in place (the same object, always the current geometry's).
         """
-        from .elastostatics import ElastostaticModel
+        if self._elastostatics is None:
+            from .elastostatics import ElastostaticModel
 
-        return self.memo("elastostatics", lambda: ElastostaticModel(self._geometry))
+            self._elastostatics = ElastostaticModel(self._geometry)
+        return self._elastostatics
 
     @property
     def nominal_pss(self) -> PSSModel:

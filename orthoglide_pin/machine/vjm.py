@@ -23,6 +23,12 @@ they give the same equilibrium.
 Masses (for gravity): bars from their section and the density; carriages, short sides
 and platform as solid boxes of the bar material with the URDF's visual sizes (an
 assumption stated in ``docs/elastostatics.md``).
+
+A geometry change (geometric or stiffness parameters) does not build the model again:
+:func:`update_vjm` runs the same construction code against a stand-in for the model that
+writes, by name, every joint placement, frame placement, merged inertia and actuator
+limit into the existing ``pin.Model``, then the constraint models' anchors and the
+springs' stiffness matrices (``tests/test_vjm_update.py`` checks it against fresh builds).
 """
 
 from __future__ import annotations
@@ -36,7 +42,7 @@ import pinocchio as pin
 from ..closedchain.elastostatics import Spring
 from ..closedchain.loader import ClosedChain, closed_chain_from_model
 from ..closedchain.springs import add_six_dof_spring, cantilever_compliance, spring_velocity_indices
-from ..errors import GeometryError
+from ..errors import GeometryError, OrthoglideError
 from .geometry import LEGS, Geometry
 from .placements import tree_placements
 from .pss import PSSModel
@@ -80,6 +86,8 @@ class VJMModel(NamedTuple):
         springs: The virtual springs with their stiffness matrices.
         platform_on: Where the platform hangs (``x``, ``y``, ``z`` or ``free``).
         parallelogram_cut: Where the parallelograms are cut (``pa4`` or ``pa2``).
+        factors: Factors on the springs it was built with.
+        bar_nodes: Fractions along each bar where extra springs and frames sit.
     """
 
     geometry: Geometry
@@ -87,6 +95,8 @@ class VJMModel(NamedTuple):
     springs: tuple[Spring, ...]
     platform_on: str
     parallelogram_cut: str
+    factors: SpringFactors = UNIT_FACTORS
+    bar_nodes: tuple[float, ...] = ()
 
     def v(self, joint: str) -> int:
         """Velocity index of a named joint."""
@@ -113,23 +123,138 @@ def build_vjm(
         raise GeometryError(f"platform_on must be one of {', '.join(PLATFORM_CHOICES)}, got {platform_on!r}")
     if parallelogram_cut not in PARALLELOGRAM_CUTS:
         raise GeometryError(f"parallelogram_cut must be one of {', '.join(PARALLELOGRAM_CUTS)}, got {parallelogram_cut!r}")
+    _check_factors(factors)
+    global _builds
+    _builds += 1
     model = pin.Model()
     model.name = "orthoglide_vjm"
-    loops: list[tuple[str, str]] = []
-    side_joints = {}
-    for i, leg in enumerate(LEGS):
-        side_joints[leg] = _leg(model, geometry, i, parallelogram_cut, loops, bar_nodes)
-    _platform(model, geometry, platform_on, side_joints, loops)
+    loops = _populate(model, geometry, platform_on, parallelogram_cut, bar_nodes)
     sidecar = {
         "closed_loop": [list(pair) for pair in loops],
         "type": ["6d"] * len(loops),
         "name_mot": [f"{leg}_actuator" for leg in LEGS],
     }
     chain = closed_chain_from_model(model, sidecar)
+    springs = _springs(model, geometry, factors, bar_nodes)
+    return VJMModel(geometry, chain, springs, platform_on, parallelogram_cut, factors, bar_nodes)
+
+
+def update_vjm(vjm: VJMModel, geometry: Geometry, factors: SpringFactors | None = None) -> VJMModel:
+    """Make ``vjm``'s Pinocchio model that of ``geometry``, in place (no model build).
+
+    Writes the joint placements, frame placements, merged inertias and actuator limits
+    (from the construction code of :func:`build_vjm`, replayed by name), the anchors of
+    the loop constraints and the springs' stiffness matrices. The cut choices and bar
+    nodes stay those of ``vjm``.
+
+    Args:
+        vjm: The model to update; its ``chain`` (model and constraints) is modified, so
+            ``vjm`` itself describes the new geometry's model afterwards only through
+            the returned value.
+        geometry: The new geometry (its ``stiffness`` gives the springs).
+        factors: New factors on the springs (default: those of ``vjm``).
+
+    Returns:
+        The VJM model of ``geometry``: the same chain, the new springs.
+
+    Raises:
+        GeometryError: non-positive or non-finite factors.
+    """
+    factors = vjm.factors if factors is None else factors
+    _check_factors(factors)
+    chain = vjm.chain
+    model = chain.model
+    writer = _ModelWriter(model)
+    _populate(writer, geometry, vjm.platform_on, vjm.parallelogram_cut, vjm.bar_nodes)  # type: ignore[arg-type]
+    writer.finish()
+    _write_anchors(chain)
+    springs = _springs(model, geometry, factors, vjm.bar_nodes)
+    return vjm._replace(geometry=geometry, springs=springs, factors=factors)
+
+
+def _write_anchors(chain: ClosedChain) -> None:
+    """Each loop constraint's two anchors from its frames' placements (as the loader sets them)."""
+    frames = chain.model.frames
+    for loop, constraint in zip(chain.loops, chain.constraints):
+        constraint.joint1_placement = frames[chain.frame_id(loop.frame1)].placement
+        constraint.joint2_placement = frames[chain.frame_id(loop.frame2)].placement
+
+
+def vjm_builds() -> int:
+    """How many VJM models :func:`build_vjm` has built in this process (benchmarks count them)."""
+    return _builds
+
+
+_builds = 0
+
+
+def _check_factors(factors: SpringFactors) -> None:
     if not all(np.isfinite(f) and f > 0.0 for f in factors):
         raise GeometryError(f"spring factors must be positive and finite, got {tuple(factors)}")
-    springs = _springs(model, geometry, factors, bar_nodes)
-    return VJMModel(geometry, chain, springs, platform_on, parallelogram_cut)
+
+
+def _populate(model: pin.Model, geometry: Geometry, platform_on: str, cut: str, bar_nodes: tuple[float, ...]) -> list[tuple[str, str]]:
+    """Add the legs and the platform to ``model`` (or write them, see :class:`_ModelWriter`); return the loops."""
+    loops: list[tuple[str, str]] = []
+    side_joints = {}
+    placements = tree_placements(geometry).joints
+    for i, leg in enumerate(LEGS):
+        side_joints[leg] = _leg(model, geometry, i, cut, loops, bar_nodes, placements)
+    _platform(model, geometry, platform_on, side_joints, loops)
+    return loops
+
+
+class _ModelWriter:
+    """Stands in for a ``pin.Model`` under construction: writes into an existing one instead.
+
+    The construction code (:func:`_populate`) calls ``addJoint``, ``appendBodyToJoint``,
+    ``addFrame`` and sets the position limits; here each call finds the joint or frame
+    of the same name and writes its placement (a joint must keep its parent), inertias
+    are summed afresh as Pinocchio's ``appendBodyToJoint`` sums them, and
+    :meth:`finish` stores them and checks that every joint and frame was written.
+    """
+
+    def __init__(self, model: pin.Model) -> None:
+        self._model = model
+        self._inertias = [pin.Inertia.Zero() for _ in range(model.njoints)]
+        self._joints: set[int] = set()
+        self._frames: set[int] = set()
+        self.joints = model.joints
+        self.lowerPositionLimit = model.lowerPositionLimit
+        self.upperPositionLimit = model.upperPositionLimit
+
+    def getJointId(self, name: str) -> int:  # noqa: N802 (pin.Model's name)
+        return self._model.getJointId(name)
+
+    def addJoint(self, parent: int, joint_model, placement: pin.SE3, name: str) -> int:  # noqa: N802
+        model = self._model
+        joint = model.getJointId(name)
+        if joint >= model.njoints or model.parents[joint] != parent:
+            raise OrthoglideError(f"VJM update: joint {name!r} is not in the model under the same parent")
+        model.jointPlacements[joint] = placement
+        self._joints.add(joint)
+        return joint
+
+    def appendBodyToJoint(self, joint: int, inertia: pin.Inertia, placement: pin.SE3) -> None:  # noqa: N802
+        self._inertias[joint] += placement.act(inertia)
+
+    def addFrame(self, frame: pin.Frame) -> int:  # noqa: N802
+        model = self._model
+        index = model.getFrameId(frame.name)
+        if index >= model.nframes or model.frames[index].parentJoint != frame.parentJoint:
+            raise OrthoglideError(f"VJM update: frame {frame.name!r} is not in the model on the same joint")
+        stored = model.frames[index]
+        stored.placement = frame.placement
+        model.frames[index] = stored
+        self._frames.add(index)
+        return index
+
+    def finish(self) -> None:
+        model = self._model
+        if len(self._joints) != model.njoints - 1 or len(self._frames) != model.nframes - 1:
+            raise OrthoglideError("VJM update: the construction code did not write every joint and frame")
+        for joint in range(1, model.njoints):
+            model.inertias[joint] = self._inertias[joint]
 
 
 def bar_stiffness(geometry: Geometry, length_m: float, factors: SpringFactors = UNIT_FACTORS) -> np.ndarray:
@@ -198,10 +323,9 @@ def _bar(model: pin.Model, g: Geometry, joint: int, length: float, name: str, no
     return parent
 
 
-def _leg(model: pin.Model, g: Geometry, i: int, cut: str, loops: list, nodes: tuple[float, ...] = ()) -> int:
-    """Add one leg; return the joint of its platform side (after the platform revolute)."""
+def _leg(model: pin.Model, g: Geometry, i: int, cut: str, loops: list, nodes: tuple[float, ...], P: dict[str, pin.SE3]) -> int:
+    """Add one leg (``P``: the tree's joint placements); return the joint of its platform side (after the platform revolute)."""
     leg = LEGS[i]
-    P = tree_placements(g).joints
     density = g.stiffness.material.density_kg_per_m3
     d1, d2 = g.short_sides(i)
     l1, l2 = g.bar_lengths(i)

@@ -1,0 +1,175 @@
+"""In-place updates of the VJM model against VJM models built afresh for the same geometry."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from orthoglide_pin import PROTOTYPE, GeometryError, Machine
+from orthoglide_pin.closedchain.elastostatics import ElastostaticSolver
+from orthoglide_pin.machine import elastostatics as elastostatics_module
+from orthoglide_pin.machine import vjm as vjm_module
+from orthoglide_pin.machine.elastostatics import ElastostaticModel, make_loads
+from orthoglide_pin.machine.geometry import PARAMETERS, Geometry, parameter_unit
+from orthoglide_pin.machine.vjm import SpringFactors, build_vjm, update_vjm, vjm_builds
+
+NAMES = tuple(PARAMETERS)
+TOLERANCE = 1e-12
+RHO = np.array([PROTOTYPE.L + 0.010, PROTOTYPE.L - 0.020, PROTOTYPE.L + 0.005])
+#: A TCP wrench (N, N m) and gravity along -z (m/s^2).
+LOADS = make_loads(tcp_wrench=(30.0, -20.0, 50.0, 1.0, -0.5, 0.8), gravity=(0.0, 0.0, -9.80665))
+#: Cut choices: the platform on a leg or free, either parallelogram cut, with and without bar nodes.
+VARIANTS = (("x", "pa4", ()), ("free", "pa2", (0.3, 0.5)), ("z", "pa2", ()))
+
+
+def random_geometry(rng: np.random.Generator, mm: float, deg: float, base: Geometry = PROTOTYPE) -> Geometry:
+    """Every parameter of PARAMETERS (the six and every error parameter) uniform in +-mm / +-deg."""
+    geometry = base
+    for name in NAMES:
+        scale = mm * 1e-3 if parameter_unit(name) == "mm" else math.radians(deg)
+        geometry = geometry.with_parameter(name, rng.uniform(-1.0, 1.0) * scale)
+    return geometry
+
+
+def differences(updated, fresh) -> dict[str, float]:
+    """Largest difference per kind of model data between two VJM models [m, rad, kg, kg m^2, N/m, ...]."""
+    a, b = updated.chain.model, fresh.chain.model
+    assert list(a.names) == list(b.names) and [f.name for f in a.frames] == [f.name for f in b.frames]
+    assert [s.name for s in updated.springs] == [s.name for s in fresh.springs]
+    return {
+        "joint placements": max(np.max(np.abs(x.homogeneous - y.homogeneous)) for x, y in zip(a.jointPlacements, b.jointPlacements)),
+        "frame placements": max(np.max(np.abs(x.placement.homogeneous - y.placement.homogeneous)) for x, y in zip(a.frames, b.frames)),
+        "inertias": max(np.max(np.abs(x.matrix() - y.matrix())) for x, y in zip(a.inertias, b.inertias)),
+        "limits": float(
+            max(np.max(np.abs(a.lowerPositionLimit - b.lowerPositionLimit)), np.max(np.abs(a.upperPositionLimit - b.upperPositionLimit)))
+        ),
+        "anchors": max(
+            np.max(np.abs(getattr(x, attr).homogeneous - getattr(y, attr).homogeneous))
+            for x, y in zip(updated.chain.constraints, fresh.chain.constraints)
+            for attr in ("joint1_placement", "joint2_placement")
+        ),
+        # relative: the bar springs are about 1e7 N/m
+        "springs": max(
+            np.max(np.abs(x.stiffness - y.stiffness)) / np.max(np.abs(y.stiffness)) for x, y in zip(updated.springs, fresh.springs)
+        ),
+    }
+
+
+def assert_same_model(updated, fresh) -> None:
+    gaps = differences(updated, fresh)
+    assert all(gap < TOLERANCE for gap in gaps.values()), gaps
+    assert updated.geometry == fresh.geometry and updated.factors == fresh.factors
+
+
+def assert_same_equilibria(model: ElastostaticModel, fresh: ElastostaticModel) -> None:
+    for loads in (make_loads(), LOADS):
+        mine, theirs = model.solve(RHO, loads), fresh.solve(RHO, loads)
+        np.testing.assert_allclose(mine.q, theirs.q, rtol=0, atol=TOLERANCE)
+        np.testing.assert_allclose(mine.tcp, theirs.tcp, rtol=0, atol=TOLERANCE)
+        assert mine.elastic_energy_J == pytest.approx(theirs.elastic_energy_J, rel=1e-9, abs=1e-15)
+
+
+@pytest.mark.parametrize("platform_on, cut, nodes", VARIANTS)
+def test_successive_updates_equal_fresh_builds(rng, platform_on, cut, nodes):
+    vjm = build_vjm(PROTOTYPE, platform_on, cut, bar_nodes=nodes)
+    for _ in range(3):  # each update starts from the previous one
+        geometry = random_geometry(rng, mm=2.0, deg=1.0)
+        vjm = update_vjm(vjm, geometry)
+        assert_same_model(vjm, build_vjm(geometry, platform_on, cut, bar_nodes=nodes))
+
+
+def test_the_base_dimensions_and_limits_change_in_place_too():
+    geometry = PROTOTYPE.replace(L=0.3, d=0.07, r=0.025, rho_min=-0.09, rho_max=0.05)
+    vjm = update_vjm(build_vjm(PROTOTYPE), geometry)
+    assert_same_model(vjm, build_vjm(geometry))
+    fresh = differences(build_vjm(PROTOTYPE), build_vjm(geometry))
+    assert all(gap > 1e-4 for name, gap in fresh.items()), fresh  # every kind of data does change
+
+
+def test_spring_factors_change_in_place():
+    factors = SpringFactors(bar_axial=3.0, bar_bending=0.5, bar_torsion=2.0, actuator=0.1)
+    vjm = update_vjm(build_vjm(PROTOTYPE), PROTOTYPE, factors)
+    assert_same_model(vjm, build_vjm(PROTOTYPE, factors=factors))
+    with pytest.raises(GeometryError, match="positive and finite"):
+        update_vjm(vjm, PROTOTYPE, SpringFactors(actuator=0.0))
+
+
+def test_elastostatic_model_updates_equal_fresh_models_with_and_without_loads(rng):
+    model = ElastostaticModel(PROTOTYPE, "y", "pa2")
+    solver = model.solver
+    for _ in range(3):
+        # Small errors: the over-constrained assembly closes by deforming within the small-deflection range.
+        geometry = random_geometry(rng, mm=0.2, deg=0.1)
+        model.set_geometry(geometry)
+        fresh = ElastostaticModel(geometry, "y", "pa2")
+        assert model.solver is solver and model.geometry == geometry
+        assert_same_model(model.vjm, fresh.vjm)
+        assert_same_equilibria(model, fresh)
+        assert_same_solver_state(model.solver, fresh.solver)
+
+
+def assert_same_solver_state(solver: ElastostaticSolver, fresh: ElastostaticSolver) -> None:
+    """Every array, spring and number the solver holds equals a freshly constructed solver's."""
+    for name, value in vars(fresh).items():
+        mine = getattr(solver, name)
+        if isinstance(value, np.ndarray):
+            np.testing.assert_allclose(mine, value, rtol=1e-14, atol=0, err_msg=name)
+        elif name == "springs":
+            for x, y in zip(mine, value):
+                assert x.name == y.name and np.array_equal(x.v, y.v)
+                np.testing.assert_allclose(x.stiffness, y.stiffness, rtol=1e-14, atol=0, err_msg=x.name)
+        elif isinstance(value, (int, float, str, bool)):
+            assert mine == value, name
+
+
+@pytest.mark.parametrize("omission", ["anchors", "inertias", "springs", "solver springs", "limits"])
+def test_a_planted_omission_is_caught(monkeypatch, omission):
+    geometry = PROTOTYPE.with_parameter("axis_tilt_x_a", math.radians(0.1)).replace(L=0.3, d=0.07, r=0.025, rho_min=-0.09, rho_max=0.05)
+    model = ElastostaticModel(PROTOTYPE)
+    built = model.vjm
+    if omission == "anchors":
+        monkeypatch.setattr(vjm_module, "_write_anchors", lambda chain: None)
+    elif omission == "inertias":
+        monkeypatch.setattr(vjm_module._ModelWriter, "appendBodyToJoint", lambda self, joint, inertia, placement: None)
+    elif omission == "springs":
+        monkeypatch.setattr(vjm_module, "_springs", lambda model, g, factors, nodes: built.springs)
+    elif omission == "solver springs":
+        monkeypatch.setattr(elastostatics_module, "_write_springs", lambda solver, springs: None)
+    else:
+        monkeypatch.setattr(vjm_module._ModelWriter, "__init__", _writer_without_limits(vjm_module._ModelWriter.__init__))
+    model.set_geometry(geometry)
+    monkeypatch.undo()
+    fresh = ElastostaticModel(geometry)
+    gaps = differences(model.vjm, fresh.vjm)
+    if omission == "solver springs":  # the model is right, the solver's matrices are not
+        assert all(gap < TOLERANCE for gap in gaps.values()), gaps
+        with pytest.raises(AssertionError):
+            assert_same_equilibria(model, fresh)
+    else:  # the omitted kind, and only it, differs
+        assert gaps[omission] > 1e-6 and all(gap < TOLERANCE for name, gap in gaps.items() if name != omission), gaps
+
+
+def _writer_without_limits(init):
+    def planted(self, model):
+        init(self, model)
+        self.lowerPositionLimit = model.lowerPositionLimit.copy()
+        self.upperPositionLimit = model.upperPositionLimit.copy()
+
+    return planted
+
+
+def test_the_machine_builds_its_elastostatic_model_once(rng):
+    machine = Machine(PROTOTYPE)
+    model = machine.elastostatics
+    builds = vjm_builds()
+    for _ in range(3):
+        machine.set_geometry(random_geometry(rng, mm=0.2, deg=0.1))
+        assert model.geometry == machine.geometry  # written on the geometry change, before any access
+        assert machine.elastostatics is model
+    assert vjm_builds() == builds
+    fresh = ElastostaticModel(machine.geometry)
+    assert vjm_builds() == builds + 1  # the counter does count builds
+    assert_same_model(model.vjm, fresh.vjm)
+    assert_same_equilibria(model, fresh)
