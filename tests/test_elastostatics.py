@@ -115,6 +115,16 @@ def test_cut_choices_give_the_same_equilibrium(name):
             assert np.max(np.abs(other.spring_deflections[spring] - theta)) < 1e-12
 
 
+def test_a_loaded_equilibrium_is_converged_not_one_linear_step():
+    # From the unloaded closure, one Newton step with H = K is the linear response; the
+    # loads' geometric stiffness needs more (that one step left 1.7e-3 N in the KKT rows).
+    model = ElastostaticModel(PROTOTYPE)
+    loads = make_loads(tcp_wrench=(30.0, -20.0, 50.0, 1.0, -2.0, 0.5))
+    eq = model.solve(np.full(3, PROTOTYPE.L), loads).equilibrium
+    r = model.solver.kkt_residual(np.asarray(eq.q), np.asarray(eq.multipliers), loads)
+    assert eq.iterations > 1 and np.max(np.abs(r)) < 1e-9
+
+
 def test_rigid_least_squares_depends_on_the_cut_weight_but_elastostatics_does_not():
     # The motivating defect of the issue: the rigid answer moves with the rotation weight.
     geometry = OVER_CONSTRAINED["axis_tilt_x_a"]

@@ -63,8 +63,10 @@ def test_the_bias_is_that_of_the_nonlinear_equilibrium_and_linear_in_the_force(s
     model = ElastostaticModel(PROTOTYPE, bar_nodes=nodes)
     node = {k: nodes.index(v) + 1 for k, v in fractions.items()}
     bias = {f: _nonlinear_yield(model, "YMax", node["Max"], 0, f) - _nonlinear_yield(model, "Zero", node["Zero"], 0, f) for f in (1.0, 2.0)}
-    assert bias[1.0] == pytest.approx(study["xy+"], rel=1e-6)  # measured 6e-8: geometric nonlinearity
-    assert bias[2.0] == pytest.approx(2.0 * bias[1.0], rel=1e-6)
+    # The geometric nonlinearity: 2.6e-5 of the bias at 1 N (measured), and second order
+    # in the force (its part beyond the linearised bias grows as F^2: ratio 4.0002 measured).
+    assert bias[1.0] == pytest.approx(study["xy+"], rel=1e-4)
+    assert (bias[2.0] - 2.0 * study["xy+"]) / (bias[1.0] - study["xy+"]) == pytest.approx(4.0, rel=1e-2)
 
 
 @pytest.mark.parametrize("argv", [["--gauge-force", "-1"], ["--gauge-force", "1", "--gauge-fraction", "0.3"], ["--gauge-force", "nan"]])

@@ -55,6 +55,9 @@ STEP_TOLERANCE = 1e-14
 #: Largest spring rotation accepted [rad]: beyond it the small-deflection model is void
 #: (a load that makes the mechanism buckle or Newton diverge ends here).
 MAX_SPRING_ROTATION = 0.05
+#: Step of the central differences of the exact first derivatives that give the
+#: geometric stiffness [m, rad].
+HESSIAN_STEP = 1e-5
 
 
 class Spring(NamedTuple):
@@ -227,7 +230,8 @@ class ElastostaticSolver:
             largest = float(np.max(np.abs(step))) if nf else 0.0
             # Linear convergence (the neglected geometric stiffness): at the observed rate
             # the error left after this step is about step * rate / (1 - rate).
-            rate = largest / previous
+            # No rate before the second step: the first one alone settles nothing.
+            rate = largest / previous if math.isfinite(previous) else 1.0
             previous = largest
             settled = rate < 0.5 and largest * rate / (1.0 - rate) < STEP_TOLERANCE
             if self._spring_rotations.size and float(np.max(np.abs(q[self._spring_rotations]))) > MAX_SPRING_ROTATION:
@@ -309,6 +313,147 @@ class ElastostaticSolver:
         C = J @ response
         return 0.5 * (C + C.T)
 
+    # ---- sensitivity (implicit function theorem through the KKT conditions) ---------
+    def kkt_residual(self, q: np.ndarray, lam: np.ndarray, loads: Loads = NO_LOAD) -> np.ndarray:
+        """KKT residual ``[grad Pi_free + A_f^T lam ; c(q)]`` at ``(q, lam)`` (``n_free + n_rows``).
+
+        ``A`` is Pinocchio's constraint Jacobian (the one Newton uses). Its zero set is the
+        equilibrium: where the loops close, ``A`` is the exact derivative of ``c``.
+
+        Args:
+            q: Configuration [m, rad].
+            lam: Loop multipliers [N, N m].
+            loads: The loads.
+
+        Returns:
+            Stationarity rows [N or N m] then loop residual rows [m or rad].
+        """
+        q = np.asarray(q, dtype=float)
+        lam = np.asarray(lam, dtype=float)
+        if q.shape != (self.model.nq,) or lam.shape != (self.n_rows,):
+            raise ElastostaticError(f"kkt_residual needs q of {self.model.nq} and lam of {self.n_rows} values")
+        c, A = self._constraints(q)
+        out = np.empty(self.n_free + self.n_rows)
+        out[: self.n_free] = self._stationarity(q, lam, A, loads, spring=True)
+        out[self.n_free :] = c
+        return out
+
+    def _stationarity(self, q: np.ndarray, lam: np.ndarray, A: np.ndarray, loads: Loads, spring: bool) -> np.ndarray:
+        """``(K q)_free`` (if ``spring``) ``- tau_load,free + A_f^T lam`` [N, N m]."""
+        g = A[:, self.free].T @ lam
+        if spring:
+            g += (self.K @ q)[self.free]
+        if not loads.is_zero:
+            g -= self.load_torque(q, loads)[self.free]
+        return g
+
+    def geometric_stiffness(self, q: np.ndarray, lam: np.ndarray, loads: Loads = NO_LOAD) -> np.ndarray:
+        """``d/dq (A_f^T lam - tau_load,free)`` at fixed ``lam``: ``(n_free, nv)`` [N/m, N, N m/rad].
+
+        The part of the Lagrangian's Hessian that the springs do not give: the curvature
+        of the constraints weighted by the multipliers and that of the loads (gravity,
+        dead wrenches). Central differences (step :data:`HESSIAN_STEP`) of Pinocchio's
+        exact first derivatives ``A^T lam`` and ``tau_load``: a second derivative by
+        differences of an exact first one.
+        """
+        q = np.array(q, dtype=float)
+        lam = np.asarray(lam, dtype=float)
+        out = np.empty((self.n_free, self.model.nv))
+        if not np.any(lam) and loads.is_zero:
+            out[:] = 0.0
+            return out
+        h = HESSIAN_STEP
+        for j in range(self.model.nv):
+            x = q[j]
+            q[j] = x + h
+            plus = self._stationarity(q, lam, self._constraints(q)[1], loads, spring=False)
+            q[j] = x - h
+            minus = self._stationarity(q, lam, self._constraints(q)[1], loads, spring=False)
+            q[j] = x
+            out[:, j] = (plus - minus) / (2.0 * h)
+        return out
+
+    def lagrangian_hessian(self, q: np.ndarray, lam: np.ndarray, loads: Loads = NO_LOAD, exact: bool = True) -> np.ndarray:
+        """Hessian of the Lagrangian, rows of the free joints, every column: ``(n_free, nv)``.
+
+        ``K + d/dq (A^T lam) - d/dq tau_load`` (``exact``), or the springs' ``K`` alone.
+        """
+        H = self.K[self.free].copy()
+        if exact:
+            H += self.geometric_stiffness(q, lam, loads)
+        return H
+
+    def sensitivity(
+        self,
+        equilibrium: Equilibrium,
+        loads: Loads = NO_LOAD,
+        directions: np.ndarray | None = None,
+        residual_derivative: np.ndarray | None = None,
+        exact: bool = True,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """First-order change of an equilibrium with parameters (implicit function theorem).
+
+        Differentiating ``kkt_residual(q(theta), lam(theta); theta) = 0``:
+
+        .. math::
+
+            \\begin{pmatrix} H_{ff} & A_f^T \\\\ A_f & 0 \\end{pmatrix}
+            \\begin{pmatrix} \\partial q_f \\\\ \\partial \\lambda \\end{pmatrix}
+            = - \\begin{pmatrix} H_{fh} D_h \\\\ A_h D_h \\end{pmatrix} - \\partial_\\theta r ,
+
+        one factorisation for all columns. ``H`` the Lagrangian's Hessian
+        (:meth:`lagrangian_hessian`; ``exact=False``: ``K`` alone, the old approximation).
+
+        Args:
+            equilibrium: The equilibrium (from :meth:`solve` with the same ``loads``).
+            loads: The loads it was solved under.
+            directions: ``(nv, k)`` motions of held (actuated) joints per parameter
+                (rows of free joints must be zero). Default, when ``residual_derivative``
+                is also None: one unit column per actuated joint.
+            residual_derivative: ``(n_free + n_rows, k)``, ``d kkt_residual / d theta`` at
+                fixed ``(q, lam)`` (e.g. for a geometric parameter, central differences of
+                :meth:`kkt_residual` on models built at ``p +- h``).
+            exact: Use the exact Hessian (else ``H = K``).
+
+        Returns:
+            ``(dq, dlam)``: ``(nv, k)`` [m or rad per unit; held rows equal the
+            directions] and ``(n_rows, k)`` [N or N m per unit].
+
+        Raises:
+            ElastostaticError: shapes that do not fit, a direction on a free joint, or a
+                singular KKT system.
+        """
+        nv, nf, nr = self.model.nv, self.n_free, self.n_rows
+        if directions is None and residual_derivative is None:
+            directions = np.zeros((nv, len(self.chain.actuated_v)))
+            directions[self.chain.actuated_v, np.arange(directions.shape[1])] = 1.0
+        D = _columns(directions, nv, "directions")
+        R = _columns(residual_derivative, nf + nr, "residual_derivative")
+        if D is None:
+            D = np.zeros((nv, R.shape[1]))
+        if R is None:
+            R = np.zeros((nf + nr, D.shape[1]))
+        if D.shape[1] != R.shape[1]:
+            raise ElastostaticError(f"directions has {D.shape[1]} columns but residual_derivative {R.shape[1]}")
+        if np.any(D[self.free]):
+            raise ElastostaticError("directions may move held (actuated) joints only; their rows of free joints must be zero")
+        q, lam = np.asarray(equilibrium.q, dtype=float), np.asarray(equilibrium.multipliers, dtype=float)
+        H = self.lagrangian_hessian(q, lam, loads, exact)
+        _, A = self._constraints(q)
+        rhs = R.copy()
+        rhs[:nf] += H @ D
+        rhs[nf:] += A @ D
+        kkt = np.zeros((nf + nr, nf + nr))
+        kkt[:nf, :nf] = H[:, self.free]
+        kkt[:nf, nf:] = A[:, self.free].T
+        kkt[nf:, :nf] = A[:, self.free]
+        _, _, solution, info = _dgesv(kkt, -rhs)
+        if info != 0 or not np.all(np.isfinite(solution)):
+            raise ElastostaticError("singular KKT system: a singular posture (the stiffness matrix loses rank)")
+        dq = D.copy()
+        dq[self.free] += solution[:nf]
+        return dq, solution[nf:]
+
     def cut_wrenches(self, equilibrium: Equilibrium) -> list[tuple[str, np.ndarray, np.ndarray]]:
         """Per loop: its name, the wrench the cut exerts on the second frame's body.
 
@@ -325,6 +470,17 @@ class ElastostaticSolver:
             world = np.concatenate([R @ local[:3], R @ local[3:]]) if local.size == 6 else R @ local
             out.append((loop.name, local, world))
         return out
+
+
+def _columns(matrix: np.ndarray | None, rows: int, what: str) -> np.ndarray | None:
+    if matrix is None:
+        return None
+    m = np.asarray(matrix, dtype=float)
+    if m.ndim == 1:
+        m = m[:, None]
+    if m.ndim != 2 or m.shape[0] != rows or not np.all(np.isfinite(m)):
+        raise ElastostaticError(f"{what} must be a finite ({rows}, k) matrix, got shape {m.shape}")
+    return m
 
 
 def deflection_twist(before: pin.SE3, after: pin.SE3) -> np.ndarray:

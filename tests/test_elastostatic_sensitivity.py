@@ -1,0 +1,135 @@
+"""Sensitivity of an elastostatic equilibrium (implicit function theorem through the KKT
+conditions) against central differences of full equilibrium solves."""
+
+import math
+
+import numpy as np
+import pytest
+
+from orthoglide_pin import PROTOTYPE
+from orthoglide_pin.errors import ElastostaticError
+from orthoglide_pin.machine.elastostatics import ElastostaticModel, make_loads
+
+RHO = np.array([PROTOTYPE.L + 0.010, PROTOTYPE.L - 0.020, PROTOTYPE.L + 0.005])
+#: An actuator axis tilted out of its leg's plane: the loops cannot close rigidly, the
+#: springs are preloaded (multipliers up to 20 N with no load).
+TILTED = PROTOTYPE.with_parameter("axis_tilt_x_a", math.radians(0.1))
+WRENCH = (30.0, -20.0, 50.0, 1.0, -2.0, 0.5)
+CASES = {
+    "closing, unloaded": (PROTOTYPE, {}),
+    "closing, TCP wrench": (PROTOTYPE, {"tcp_wrench": WRENCH}),
+    "preloaded, unloaded": (TILTED, {}),
+    "preloaded, wrench and gravity": (TILTED, {"tcp_wrench": WRENCH, "gravity": (0.0, 0.0, -9.81)}),
+}
+#: Step of the finite differences in rho [m]: their truncation error (h^2) and the
+#: solver's 1e-14 m noise divided by h both stay near 1e-9 of the derivatives.
+STEP = 1e-5
+
+
+def _solve(model, rho, loads, q0):
+    eq = model.solve(rho, loads, q0=q0).equilibrium
+    return np.asarray(eq.q), np.asarray(eq.multipliers)
+
+
+def _actuator_differences(model, loads, base):
+    dq, dlam = np.empty((model.model.nv, 3)), np.empty((model.solver.n_rows, 3))
+    for i in range(3):
+        e = np.zeros(3)
+        e[i] = STEP
+        (qp, lp), (qm, lm) = _solve(model, RHO + e, loads, base.q), _solve(model, RHO - e, loads, base.q)
+        dq[:, i], dlam[:, i] = (qp - qm) / (2 * STEP), (lp - lm) / (2 * STEP)
+    return dq, dlam
+
+
+@pytest.fixture(scope="module", params=sorted(CASES))
+def case(request):
+    geometry, load_args = CASES[request.param]
+    model = ElastostaticModel(geometry)
+    loads = make_loads(**load_args)
+    base = model.solve(RHO, loads)
+    return request.param, model, loads, base, _actuator_differences(model, loads, base)
+
+
+def test_actuator_sensitivity_is_the_derivative_of_the_equilibrium(case):
+    name, model, loads, base, (fd_q, fd_lam) = case
+    dq, dlam = model.solver.sensitivity(base.equilibrium, loads)
+    assert dq.shape == (model.model.nv, 3) and dlam.shape == (model.solver.n_rows, 3)
+    np.testing.assert_array_equal(dq[model.vjm.chain.actuated_v], np.eye(3))  # held rows: the directions
+    # measured: 7e-10 to 1.5e-9 of max|dq| (about 3), 1e-8 to 5e-8 of max|dlam| (130 to 260 N/m)
+    assert np.max(np.abs(dq - fd_q)) < 1e-8 * np.max(np.abs(fd_q))
+    assert np.max(np.abs(dlam - fd_lam)) < 1e-6 * max(np.max(np.abs(fd_lam)), 1.0)
+
+
+def test_the_spring_only_hessian_misses_preload_and_load(case):
+    # H = K (the geometric stiffness left out) is off by 1e-4 to 1e-3 of max|dq| and by
+    # 50-100 % of dlam once anything is loaded: the exact Hessian is what passes above.
+    name, model, loads, base, (fd_q, fd_lam) = case
+    dq, dlam = model.solver.sensitivity(base.equilibrium, loads, exact=False)
+    if name == "closing, unloaded":  # no multipliers, no load: K is the whole Hessian
+        assert np.max(np.abs(dq - fd_q)) < 1e-8 * np.max(np.abs(fd_q))
+    else:
+        assert np.max(np.abs(dq - fd_q)) > 1e-5 * np.max(np.abs(fd_q))
+        assert np.max(np.abs(dlam - fd_lam)) > 0.1 * np.max(np.abs(fd_lam))
+
+
+def test_a_load_parameter_through_the_residual_derivative():
+    # theta: a force added along y at the TCP. d(kkt_residual)/d(theta) at fixed (q, lam)
+    # by central differences of kkt_residual itself (linear in the load: exact).
+    model, wrench = ElastostaticModel(TILTED), np.array(WRENCH)
+    solver = model.solver
+    base = model.solve(RHO, make_loads(tcp_wrench=wrench))
+    q, lam = np.asarray(base.q), np.asarray(base.equilibrium.multipliers)
+    # 10 N steps: solves warm-started 1-3 N away stop after two Newton steps, about 1e-13 m
+    # from the equilibrium, which spoils the differences at 4e-7; at 10 N (three steps)
+    # they agree to 2e-8 (measured), and the cubic term of the response is below that.
+    e, h = np.array([0.0, 1.0, 0.0, 0.0, 0.0, 0.0]), 10.0  # N
+    plus, minus = make_loads(tcp_wrench=wrench + h * e), make_loads(tcp_wrench=wrench - h * e)
+    residual = (solver.kkt_residual(q, lam, plus) - solver.kkt_residual(q, lam, minus)) / (2 * h)
+    dq, dlam = solver.sensitivity(base.equilibrium, make_loads(tcp_wrench=wrench), residual_derivative=residual)
+    assert dq.shape == (model.model.nv, 1)
+    fd = (_solve(model, RHO, plus, base.q)[0] - _solve(model, RHO, minus, base.q)[0]) / (2 * h)
+    assert np.max(np.abs(fd)) > 1e-8  # m/N: the load does move the mechanism
+    assert np.max(np.abs(dq[:, 0] - fd)) < 1e-7 * np.max(np.abs(fd))
+
+
+def test_a_geometric_parameter_through_the_residual_derivative():
+    # The way a caller differentiates a geometric parameter: kkt_residual of models built
+    # at p +- h, at the same (q, lam); against full solves of those models.
+    parameter, p, h = "axis_tilt_x_a", math.radians(0.1), 1e-6
+    model = ElastostaticModel(TILTED)
+    base = model.solve(RHO)
+    q, lam = np.asarray(base.q), np.asarray(base.equilibrium.multipliers)
+    plus, minus = (ElastostaticModel(PROTOTYPE.with_parameter(parameter, p + s * h)) for s in (1.0, -1.0))
+    residual = (plus.solver.kkt_residual(q, lam) - minus.solver.kkt_residual(q, lam)) / (2 * h)
+    dq, dlam = model.solver.sensitivity(base.equilibrium, residual_derivative=residual)
+    (qp, lp), (qm, lm) = _solve(plus, RHO, make_loads(), base.q), _solve(minus, RHO, make_loads(), base.q)
+    fd_q, fd_lam = (qp - qm) / (2 * h), (lp - lm) / (2 * h)
+    assert np.max(np.abs(fd_lam)) > 1e3  # N/rad: the tilt preloads the springs
+    # measured: 3.5e-10 and 3.0e-10 of the largest component
+    assert np.max(np.abs(dq[:, 0] - fd_q)) < 1e-8 * np.max(np.abs(fd_q))
+    assert np.max(np.abs(dlam[:, 0] - fd_lam)) < 1e-8 * np.max(np.abs(fd_lam))
+
+
+def test_kkt_residual_vanishes_at_the_equilibrium_only():
+    model = ElastostaticModel(TILTED)
+    loads = make_loads(tcp_wrench=WRENCH)
+    eq = model.solve(RHO, loads).equilibrium
+    r = model.solver.kkt_residual(np.asarray(eq.q), np.asarray(eq.multipliers), loads)
+    assert r.shape == (model.solver.n_free + model.solver.n_rows,)
+    assert np.max(np.abs(r)) < 1e-8  # N and m
+    assert np.max(np.abs(model.solver.kkt_residual(np.asarray(eq.q), np.asarray(eq.multipliers)))) > 1.0  # without the load: off by it
+
+
+def test_bad_sensitivity_arguments_are_one_line_errors():
+    model = ElastostaticModel(PROTOTYPE)
+    eq = model.solve(RHO).equilibrium
+    nv = model.model.nv
+    with pytest.raises(ElastostaticError, match="directions must be a finite"):
+        model.solver.sensitivity(eq, directions=np.zeros((nv - 1, 1)))
+    moved_free = np.zeros((nv, 1))
+    moved_free[model.solver.free[0]] = 1.0
+    with pytest.raises(ElastostaticError, match="held"):
+        model.solver.sensitivity(eq, directions=moved_free)
+    rows = model.solver.n_free + model.solver.n_rows
+    with pytest.raises(ElastostaticError, match="columns"):
+        model.solver.sensitivity(eq, directions=np.zeros((nv, 2)), residual_derivative=np.zeros((rows, 3)))
