@@ -60,7 +60,14 @@ def example_truth(base: Geometry) -> Geometry:
     return base.nominal_with(drho=tuple(v * 1e-3 for v in EXAMPLE_DRHO_MM), dL=tuple(v * 1e-3 for v in EXAMPLE_DL_MM), axis_tilt=tilts)
 
 
-def run_example(base: Geometry, sigmas_mm: tuple[float, ...] = (0.0, 0.01), seed: int = 0, grid: int = 5) -> ExampleStudy:
+def run_example(
+    base: Geometry,
+    sigmas_mm: tuple[float, ...] = (0.0, 0.01),
+    seed: int = 0,
+    grid: int = 5,
+    actual: Machine | None = None,
+    model: Machine | None = None,
+) -> ExampleStudy:
     """Simulate, calibrate (six and twelve parameters) and map the accuracy of the example.
 
     Args:
@@ -69,18 +76,24 @@ def run_example(base: Geometry, sigmas_mm: tuple[float, ...] = (0.0, 0.01), seed
             for noise-free readings.
         seed: Seed of the noise (the same draw, scaled, for every sigma).
         grid: Targets per axis of the accuracy maps.
+        actual: A machine to move (in place) to the true machine; default: one built here.
+        model: Another machine, moved through the controller models and the fits'
+            geometries; default: one built here.
     """
     truth = example_truth(base)
-    actual = Machine(truth)
+    actual = actual or Machine(truth)
+    actual.set_geometry(truth)
     clean = full_model_readings(truth, actual.solver).readings
     unit_noise = sample_reading_noise(np.random.default_rng(seed), 1.0, 1)[0]
     nominal = truth.nominal()
-    maps: dict[object, AccuracyMap] = {"nominal": accuracy_map(actual, Machine(nominal), grid)}
+    model = model or Machine(nominal)
+    model.set_geometry(nominal)
+    maps: dict[object, AccuracyMap] = {"nominal": accuracy_map(actual, model, grid)}
     fits = {}
-    scratch = Machine(nominal)  # moved in place through the fits' geometries
     for sigma in sigmas_mm:
         readings = clean + sigma * 1e-3 * unit_noise
         for label, names in PARAMETER_SETS.items():
-            fit = fits[(sigma, label)] = identify_nonlinear(readings, names, start=nominal, tolerance=1e-12, machine=scratch)
-            maps[(sigma, label)] = accuracy_map(actual, Machine(fit.geometry), grid)
+            fit = fits[(sigma, label)] = identify_nonlinear(readings, names, start=nominal, tolerance=1e-12, machine=model)
+            model.set_geometry(fit.geometry)
+            maps[(sigma, label)] = accuracy_map(actual, model, grid)
     return ExampleStudy(truth, tuple(sigmas_mm), seed, fits, maps)

@@ -28,11 +28,13 @@ constraints' curvature, of the order of the closure residual.
 from __future__ import annotations
 
 import math
+import weakref
 
 import numpy as np
 import yaml
 
 from ..closedchain.implicit import frame_sensitivity
+from ..closedchain.urdf_update import UrdfKinematicsUpdate
 from ..errors import GeometryError
 from ..machine.closure import ClosureSolver
 from ..machine.gauges import READINGS, ExperimentDesign, observations_jacobian_from_midlines, paper_design, posture_tcp, reading_axes
@@ -110,8 +112,10 @@ class ReadingSensitivity:
     def __init__(self, geometry: Geometry, solver: ClosureSolver | None = None) -> None:
         self.geometry = geometry
         self.solver = solver if solver is not None else ClosureSolver(OrthoglideModel.from_geometry(geometry, visuals=False))
-        sens = OrthoglideModel._load(generate_urdf(geometry, sensitivity=True), yaml.safe_load(generate_sidecar()), geometry, visuals=False)
+        urdf_text = generate_urdf(geometry, sensitivity=True)
+        sens = OrthoglideModel._load(urdf_text, yaml.safe_load(generate_sidecar()), geometry, visuals=False)
         self.sens = sens
+        self._update = UrdfKinematicsUpdate(sens.model, urdf_text)
         self.sens_evaluator = ClosureSolver(sens)
         names = list(sens.model.names)
         self.virtual = np.array([sens.model.joints[j].idx_v for j, n in enumerate(names) if "_v_" in n], dtype=int)
@@ -125,6 +129,21 @@ class ReadingSensitivity:
             dtype=int,
         )
         self._regular_q = np.array([regular.joints[j].idx_q for j in range(1, regular.njoints)], dtype=int)
+
+    def set_geometry(self, geometry: Geometry) -> None:
+        """Move the sensitivity model to ``geometry`` in place (no Pinocchio parsing).
+
+        The placements and virtual-joint axes of the sensitivity URDF of ``geometry`` are
+        written into the existing model (:mod:`orthoglide_pin.closedchain.urdf_update`).
+        The closure solver of the regular model must be at ``geometry`` too (a machine's
+        solver is, once the machine was moved there).
+        """
+        if geometry == self.geometry:
+            return
+        sens = self.sens
+        self._update.write(generate_urdf(geometry, sensitivity=True), sens.constraints, [n.split("~") for n in sens.constraint_names])
+        self.geometry = sens.geometry = geometry
+        self.sens_evaluator.geometry_changed()
 
     def coefficients(self, names: tuple[str, ...]) -> np.ndarray:
         """Virtual-joint coefficient matrix (nv_sens x len(names))."""
@@ -178,13 +197,29 @@ class ReadingSensitivity:
         return observations_jacobian_from_midlines(design, mid)
 
 
-def reading_sensitivity(machine: Machine) -> ReadingSensitivity:
-    """The reading sensitivity at a machine's current geometry, built once per geometry.
+#: One reading sensitivity per machine, moved with it (kept beyond the machine's memo,
+#: which a geometry change drops).
+_SENSITIVITIES: weakref.WeakKeyDictionary[Machine, ReadingSensitivity] = weakref.WeakKeyDictionary()
 
-    It reuses the machine's closure solver and is kept in the machine's memo, which the
-    machine drops when its geometry changes.
+
+def reading_sensitivity(machine: Machine) -> ReadingSensitivity:
+    """The reading sensitivity at a machine's current geometry: one per machine, built once.
+
+    It reuses the machine's closure solver. When the machine has moved to another
+    geometry, the same object is moved there in place
+    (:meth:`ReadingSensitivity.set_geometry`): one sensitivity model per machine,
+    whatever the number of geometries it visits.
     """
-    return machine.memo("reading_sensitivity", lambda: ReadingSensitivity(machine.geometry, solver=machine.solver))
+
+    def follow() -> ReadingSensitivity:
+        sensitivity = _SENSITIVITIES.get(machine)
+        if sensitivity is None:
+            sensitivity = _SENSITIVITIES[machine] = ReadingSensitivity(machine.geometry, solver=machine.solver)
+        else:
+            sensitivity.set_geometry(machine.geometry)
+        return sensitivity
+
+    return machine.memo("reading_sensitivity", follow)
 
 
 __all__ = ["analytic_jacobian", "resolve_parameters", "reading_sensitivity", "ReadingSensitivity"]

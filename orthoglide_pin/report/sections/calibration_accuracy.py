@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from ...machine.geometry import to_boundary
+from ...machine.machine import Machine
 from ...study.calibration_example import EXAMPLE_DL_MM, EXAMPLE_DRHO_MM, EXAMPLE_TILTS_DEG, run_example
 from .. import markdown as md
 from ..accuracy_plot import accuracy_comparison
@@ -16,7 +17,9 @@ def _label(key) -> str:
 
 def section(context: ReportContext, settings: ReportSettings) -> Section:
     """Accuracy maps of the simulated example: nominal, six-parameter and extended calibration."""
-    study = run_example(context.geometry, (0.0, context.sigma_mm), settings.seed, settings.accuracy_grid)
+    # The report's scratch machine plays the true machine; one more machine the controller models.
+    machines = {"actual": context.scratch_machine, "model": Machine(context.geometry)}
+    study = run_example(context.geometry, (0.0, context.sigma_mm), settings.seed, settings.accuracy_grid, **machines)
     figure = "calibration_accuracy.png"
     shown = {_label(k): m for k, m in study.maps.items() if k == "nominal" or k[0] == context.sigma_mm}
     accuracy_comparison(shown, context.folder / figure)

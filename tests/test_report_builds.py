@@ -1,0 +1,38 @@
+"""Pinocchio model builds of report sections: one per machine, not one per geometry visited."""
+
+from __future__ import annotations
+
+import pinocchio as pin
+import pytest
+
+from orthoglide_pin.machine.geometry import PROTOTYPE
+from orthoglide_pin.report.section import ReportContext
+from orthoglide_pin.report.sections import calibration_accuracy, paper_identification
+from orthoglide_pin.report.settings import QUICK
+
+
+@pytest.fixture
+def builds(monkeypatch):
+    count = {"models": 0}
+    build = pin.buildModelFromXML
+
+    def counted(*args, **kwargs):
+        count["models"] += 1
+        return build(*args, **kwargs)
+
+    monkeypatch.setattr(pin, "buildModelFromXML", counted)
+    return count
+
+
+@pytest.mark.parametrize(
+    ("section", "allowed"),
+    [
+        # the scratch machine and its reading sensitivity, moved through every geometry of the fits
+        (paper_identification.section, 2),
+        # the scratch machine (the true machine), the controller-model machine and its sensitivity
+        (calibration_accuracy.section, 3),
+    ],
+)
+def test_a_section_builds_one_model_per_machine(section, allowed, builds, tmp_path):
+    section(ReportContext(PROTOTYPE, 0.01, tmp_path), QUICK)
+    assert builds["models"] == allowed
