@@ -173,3 +173,101 @@ def test_the_machine_builds_its_elastostatic_model_once(rng):
     assert vjm_builds() == builds + 1  # the counter does count builds
     assert_same_model(model.vjm, fresh.vjm)
     assert_same_equilibria(model, fresh)
+
+
+# ---- stiffness parameters through the machine ------------------------------------------
+
+
+def random_stiffness(rng: np.random.Generator) -> dict[str, float]:
+    """A plausible random material, tube and actuator (SI)."""
+    young, poisson = rng.uniform(50e9, 250e9), rng.uniform(0.25, 0.35)
+    diameter = rng.uniform(0.008, 0.030)
+    return {
+        "young_modulus_Pa": young,
+        "shear_modulus_Pa": young / (2.0 * (1.0 + poisson)),
+        "density_kg_per_m3": rng.uniform(1500.0, 8000.0),
+        "bar_outer_diameter_m": diameter,
+        "bar_wall_thickness_m": rng.uniform(0.05, 0.5) * diameter,
+        "actuator_stiffness_N_per_m": rng.uniform(1e7, 3e8),
+    }
+
+
+def test_stiffness_parameters_update_the_elastostatic_model_in_place(rng):
+    machine = Machine(PROTOTYPE.with_parameter("axis_tilt_y_b", math.radians(0.05)))
+    model = machine.elastostatics
+    for _ in range(3):
+        values = random_stiffness(rng)
+        builds = vjm_builds()
+        machine.set_stiffness(**values)
+        assert machine.elastostatics is model and vjm_builds() == builds
+        np.testing.assert_allclose(machine.parameter_vector(tuple(values)), list(values.values()), rtol=1e-15)
+        fresh = ElastostaticModel(machine.geometry)
+        assert_same_model(model.vjm, fresh.vjm)
+        assert_same_equilibria(model, fresh)
+
+
+def test_stiffness_and_geometric_parameters_mix_in_one_vector(rng):
+    machine = Machine(PROTOTYPE)
+    model = machine.elastostatics
+    stiffness = random_stiffness(rng)
+    names = ("dL_x", "bar_diff_z", *stiffness)
+    machine.set_parameters([1e-4, -5e-5, *stiffness.values()], names)
+    assert machine.geometry.dL[0] == 1e-4 and machine.geometry.bar_length_diff[2] == -5e-5
+    assert machine.geometry.stiffness.material.young_modulus_Pa == stiffness["young_modulus_Pa"]
+    assert_same_model(model.vjm, ElastostaticModel(machine.geometry).vjm)
+
+
+def test_springs_and_masses_scale_as_beam_theory_says():
+    # Independent of the build code: every bar spring is linear in E and G at a fixed
+    # Poisson ratio; every mass and inertia is linear in the density.
+    machine = Machine(PROTOTYPE)
+    model = machine.elastostatics
+    before_springs = [s.stiffness.copy() for s in model.vjm.springs]
+    before_inertias = [y.matrix().copy() for y in model.model.inertias]
+    m = PROTOTYPE.stiffness.material
+    machine.set_stiffness(
+        young_modulus_Pa=3.0 * m.young_modulus_Pa,
+        shear_modulus_Pa=3.0 * m.shear_modulus_Pa,
+        density_kg_per_m3=0.5 * m.density_kg_per_m3,
+        actuator_stiffness_N_per_m=0.25 * PROTOTYPE.stiffness.actuator_stiffness_N_per_m,
+    )
+    for spring, before in zip(model.vjm.springs, before_springs):
+        factor = 0.25 if spring.name.endswith("_actuator_spring") else 3.0
+        np.testing.assert_allclose(spring.stiffness, factor * before, rtol=1e-12, atol=0, err_msg=spring.name)
+    for inertia, before in zip(model.model.inertias, before_inertias):
+        np.testing.assert_allclose(inertia.matrix(), 0.5 * before, rtol=1e-12, atol=1e-18)
+
+
+def test_rectangular_bar_sections_through_the_machine():
+    from orthoglide_pin.machine.sections import RectangularSection
+
+    geometry = PROTOTYPE.replace(stiffness=PROTOTYPE.stiffness.__class__(bar_section=RectangularSection(0.010, 0.020)))
+    machine = Machine(geometry)
+    model = machine.elastostatics
+    machine.set_stiffness(bar_width_m=0.012, bar_height_m=0.025)
+    assert machine.geometry.stiffness.bar_section == RectangularSection(0.012, 0.025)
+    assert_same_model(model.vjm, ElastostaticModel(machine.geometry).vjm)
+    with pytest.raises(GeometryError, match="bar_outer_diameter_m does not apply to the bars' section"):
+        machine.set_stiffness(bar_outer_diameter_m=0.02)
+
+
+@pytest.mark.parametrize(
+    "values, message",
+    [
+        ({"young_modulus_Pa": -70e9}, "young_modulus_Pa must be a positive finite number"),
+        ({"actuator_stiffness_N_per_m": 0.0}, "actuator_stiffness_N_per_m must be a positive finite number"),
+        ({"density_kg_per_m3": math.nan}, "non-finite value"),
+        ({"shear_modulus_Pa": 1e9}, "Poisson ratio"),
+        ({"bar_wall_thickness_m": 0.02}, "wall thickness"),
+        ({"bar_width_m": 0.01}, "bar_width_m does not apply"),
+        ({"young_modulus_GPa": 70.0}, "unknown parameter"),
+    ],
+)
+def test_bad_stiffness_values_are_refused_at_the_machine(values, message):
+    machine = Machine(PROTOTYPE)
+    model = machine.elastostatics
+    with pytest.raises(GeometryError, match=message) as error:
+        machine.set_stiffness(**values)
+    assert "\n" not in str(error.value)
+    assert machine.geometry == PROTOTYPE and model.geometry == PROTOTYPE
+    assert_same_model(model.vjm, build_vjm(PROTOTYPE))

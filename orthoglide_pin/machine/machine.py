@@ -38,6 +38,7 @@ from .model import OrthoglideModel
 from .placements import tree_placements
 from .postures import POSTURES, PostureSolution, solve_postures
 from .pss import PSSModel
+from .stiffness_parameters import STIFFNESS_PARAMETERS, is_stiffness_parameter, stiffness_parameter, with_stiffness_parameters
 from .urdf import actuated_joints, generate_sidecar, generate_urdf, physical_links
 
 if TYPE_CHECKING:
@@ -99,26 +100,49 @@ class Machine:
             self._elastostatics.set_geometry(geometry)
 
     def parameter_vector(self, names: Sequence[str] = tuple(PARAMETERS)) -> np.ndarray:
-        """Values of named parameters of the current geometry (SI: m, rad)."""
-        return np.array([self._geometry.parameter(n) for n in names])
+        """Values of named parameters of the current geometry (SI: m, rad; stiffness ones as named)."""
+        check_parameter_vector(np.zeros(len(names)), names)
+        stiffness = self._geometry.stiffness
+        return np.array([stiffness_parameter(stiffness, n) if is_stiffness_parameter(n) else self._geometry.parameter(n) for n in names])
 
     def set_parameters(self, values: Sequence[float] | np.ndarray, names: Sequence[str] = tuple(PARAMETERS)) -> None:
-        """Set named parameters (absolute values, SI: m, rad) and update in place.
+        """Set named parameters (absolute values, SI) and update in place.
 
         Args:
             values: One finite value per name.
-            names: Parameter names (default: every parameter of
-                :data:`~orthoglide_pin.machine.geometry.PARAMETERS`, in that order).
+            names: Parameter names: geometric ones of
+                :data:`~orthoglide_pin.machine.geometry.PARAMETERS` (m, rad; the default
+                is all of them, in that order) and stiffness ones of
+                :data:`~orthoglide_pin.machine.stiffness_parameters.STIFFNESS_PARAMETERS`
+                (SI unit in the name), in any mix.
 
         Raises:
             GeometryError: wrong length, non-finite values, unknown names, or a
-                geometry that the values make invalid.
+                geometry or stiffness model that the values make invalid (the machine
+                is then unchanged).
         """
         values = check_parameter_vector(values, names)
         geometry = self._geometry
+        stiffness = {}
         for name, value in zip(names, values.tolist()):
-            geometry = geometry.with_parameter(name, value)
+            if is_stiffness_parameter(name):
+                stiffness[name] = value
+            else:
+                geometry = geometry.with_parameter(name, value)
+        if stiffness:
+            geometry = geometry.replace(stiffness=with_stiffness_parameters(geometry.stiffness, stiffness))
         self.set_geometry(geometry)
+
+    def set_stiffness(self, **values: float) -> None:
+        """Set stiffness parameters by name (SI, e.g. ``young_modulus_Pa=70e9``) and update in place.
+
+        The elastostatic model's springs and masses follow (the rigid model has none).
+
+        Raises:
+            GeometryError: unknown names, or values that are not positive finite numbers
+                or make an invalid material or section (the machine is then unchanged).
+        """
+        self.set_parameters(list(values.values()), tuple(values))
 
     # ---- derived objects, built on first use ----------------------------------
     def memo(self, key: Any, build: Callable[[], Any]) -> Any:
@@ -224,12 +248,17 @@ class Machine:
 def check_parameter_vector(values: Sequence[float] | np.ndarray, names: Sequence[str]) -> np.ndarray:
     """A parameter vector as a float array of one finite value per name, or a clear error.
 
+    Names: geometric (:data:`~orthoglide_pin.machine.geometry.PARAMETERS`) or stiffness
+    (:data:`~orthoglide_pin.machine.stiffness_parameters.STIFFNESS_PARAMETERS`) parameters.
+
     Raises:
         GeometryError: unknown names, wrong length or shape, non-numeric or non-finite values.
     """
-    unknown = [n for n in names if n not in PARAMETERS]
+    unknown = [n for n in names if n not in PARAMETERS and not is_stiffness_parameter(n)]
     if unknown:
-        raise GeometryError(f"unknown parameter(s) {', '.join(unknown)}; known: {', '.join(PARAMETERS)}")
+        raise GeometryError(
+            f"unknown parameter(s) {', '.join(unknown)}; known: {', '.join(PARAMETERS)}; stiffness: {', '.join(STIFFNESS_PARAMETERS)}"
+        )
     try:
         array = np.asarray(values, dtype=float)
     except (TypeError, ValueError):
