@@ -4,6 +4,7 @@ conditions) against central differences of full equilibrium solves."""
 import math
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 from orthoglide_pin import PROTOTYPE
@@ -133,3 +134,46 @@ def test_bad_sensitivity_arguments_are_one_line_errors():
     rows = model.solver.n_free + model.solver.n_rows
     with pytest.raises(ElastostaticError, match="columns"):
         model.solver.sensitivity(eq, directions=np.zeros((nv, 2)), residual_derivative=np.zeros((rows, 3)))
+
+
+def _twist(model, rho, loads, base):
+    r = model.solve(rho, loads, q0=base.q)
+    return np.concatenate([r.tcp - base.tcp, pin.log3(r.platform_rotation @ base.platform_rotation.T)])
+
+
+@pytest.mark.parametrize("name", ["preloaded, unloaded", "preloaded, wrench and gravity", "closing, TCP wrench"])
+def test_compliance_under_preload_and_load_is_the_load_deflection_derivative(name):
+    geometry, load_args = CASES[name]
+    model = ElastostaticModel(geometry)
+    wrench = np.array(load_args.get("tcp_wrench", np.zeros(6)))
+    gravity = load_args.get("gravity")
+    base = model.solve(RHO, make_loads(tcp_wrench=wrench, gravity=gravity))
+    loads = make_loads(tcp_wrench=wrench, gravity=gravity)
+    C = model.solver.compliance(np.asarray(base.q), "tcp", base.equilibrium.multipliers, loads)
+    # 10 N and 0.5 N m: deflections of about 0.5 um and 50 urad, far above the solver's
+    # 1e-13 m; the cubic term of the response stays below 1e-7 of it.
+    steps = np.array([10.0, 10.0, 10.0, 0.5, 0.5, 0.5])
+    fd = np.empty((6, 6))
+    for j in range(6):
+        e = np.zeros(6)
+        e[j] = steps[j]
+        plus, minus = (_twist(model, RHO, make_loads(tcp_wrench=wrench + s * e, gravity=gravity), base) for s in (1.0, -1.0))
+        fd[:, j] = (plus - minus) / (2 * steps[j])
+    scale = np.max(np.abs(fd))
+    assert np.max(np.abs(C - fd)) < 1e-8 * scale  # measured 1.6e-10 to 1.7e-10
+    # The springs alone (the geometric stiffness of preload and load left out): 3e-5 to 6.5e-5.
+    springs_only = model.solver.compliance(np.asarray(base.q), "tcp")
+    assert np.max(np.abs(springs_only - fd)) > 1e-5 * scale
+
+
+def test_newton_with_the_exact_hessian_converges_quadratically():
+    geometry, load_args = CASES["preloaded, wrench and gravity"]
+    model, loads = ElastostaticModel(geometry), make_loads(**load_args)
+    q0 = model.solve(RHO).q  # the unloaded equilibrium: the load's response is what is left
+    springs = model.solver.solve(np.asarray(q0), loads)
+    exact = model.solver.solve(np.asarray(q0), loads, exact_hessian=True)
+    assert np.max(np.abs(np.asarray(exact.q) - springs.q)) < 1e-11  # the same equilibrium
+    # measured: 3 iterations (residual 1.4e-14) against 6 (residual 1.6e-12) for H = K
+    assert exact.iterations < springs.iterations
+    r = model.solver.kkt_residual(np.asarray(exact.q), np.asarray(exact.multipliers), loads)
+    assert np.max(np.abs(r)) < 1e-12

@@ -22,12 +22,15 @@ method on the KKT system
     \\begin{pmatrix} \\delta q_f \\\\ \\lambda^+ \\end{pmatrix}
     = - \\begin{pmatrix} \\nabla \\Pi \\\\ c \\end{pmatrix}, \\qquad H = K .
 
-``H`` is the spring stiffness; the curvature of the constraints weighted by the
-multipliers and that of the loads (geometric stiffness, of relative size
+By default ``H`` is the spring stiffness; the curvature of the constraints weighted by
+the multipliers and that of the loads (geometric stiffness, of relative size
 :math:`|\\lambda| / (K \\ell)`) is left out. The residuals are exact, so the fixed point is
 the exact equilibrium; without preload or load Newton converges quadratically, with them
-linearly at a rate of that relative size (1e-5 to 1e-3 for a machine tool). The same
-matrix gives the Cartesian compliance of any frame (:meth:`ElastostaticSolver.compliance`).
+linearly at a rate of that relative size (1e-4 to 1e-2 here). With ``exact_hessian``,
+``H`` is the exact Hessian of the Lagrangian (:meth:`ElastostaticSolver.lagrangian_hessian`)
+and the convergence quadratic. The sensitivity of an equilibrium
+(:meth:`ElastostaticSolver.sensitivity`) and the Cartesian compliance of a frame
+(:meth:`ElastostaticSolver.compliance`) solve the same KKT matrix with the exact Hessian.
 
 Sign of the multipliers: the cut exerts the wrench ``-lambda`` on the body of the second
 frame (in that frame's axes, at its origin: force then moment) and ``+lambda`` on the
@@ -195,8 +198,13 @@ class ElastostaticSolver:
         return tau
 
     # ---- equilibrium -----------------------------------------------------------
-    def solve(self, q0: np.ndarray, loads: Loads = NO_LOAD) -> Equilibrium:
+    def solve(self, q0: np.ndarray, loads: Loads = NO_LOAD, exact_hessian: bool = False) -> Equilibrium:
         """Equilibrium from the initial guess ``q0`` (which holds the actuated joints).
+
+        ``exact_hessian``: Newton's matrix holds the exact Hessian of the Lagrangian
+        (:meth:`lagrangian_hessian`, quadratic convergence, but each iteration then costs
+        ``2 nv`` more constraint evaluations); by default the springs' ``K`` (linear
+        convergence at the ratio of geometric to elastic stiffness; cheaper here).
 
         Raises:
             ElastostaticError: singular KKT system (a singular posture), a spring
@@ -218,6 +226,9 @@ class ElastostaticSolver:
                 gradient -= self.load_torque(q, loads)
             Af = A[:, free]
             kkt = self._kkt
+            if exact_hessian:
+                kkt = kkt.copy()
+                kkt[:nf, :nf] += self.geometric_stiffness(q, lam, loads)[:, free]
             kkt[:nf, nf:] = Af.T
             kkt[nf:, :nf] = Af
             rhs[:nf] = -gradient[free]
@@ -283,35 +294,55 @@ class ElastostaticSolver:
         )
 
     # ---- linearisation ------------------------------------------------------------
-    def compliance(self, q: np.ndarray, frame: str) -> np.ndarray:
+    def compliance(self, q: np.ndarray, frame: str, multipliers: np.ndarray | None = None, loads: Loads = NO_LOAD) -> np.ndarray:
         """Cartesian compliance of a frame at the equilibrium ``q`` (6x6).
 
         The linearised response of the frame's twist (origin velocity and angular
         velocity, world axes) to a wrench added at its origin (force and moment, world
-        axes), the actuators held: :math:`C = J_f S J_f^T` with ``S`` the top-left block
-        of the inverse KKT matrix (springs only, see the module docstring) [m/N, 1/N, rad/(N m)].
+        axes, a dead load), the actuators held: :math:`C = J_f S J_f^T` with ``S`` the
+        top-left block of the inverse KKT matrix [m/N, 1/N, rad/(N m)]. The KKT matrix
+        holds the exact Hessian of the Lagrangian at ``(q, multipliers)`` under
+        ``loads`` (:meth:`lagrangian_hessian`): give the equilibrium's multipliers and
+        loads to include the geometric stiffness of the preload and the loads; without
+        them the springs alone (exact where nothing is loaded).
 
         Raises:
             ElastostaticError: the KKT matrix or the compliance is singular.
         """
         model, data = self.model, self.data
-        _, A = self._constraints(q)
-        free, nf = self.free, self.n_free
-        kkt = self._kkt
-        kkt[:nf, nf:] = A[:, free].T
-        kkt[nf:, :nf] = A[:, free]
+        q = np.asarray(q, dtype=float)
+        lam = np.zeros(self.n_rows) if multipliers is None else np.asarray(multipliers, dtype=float)
         # reshape: eigenpy returns a 6x1 matrix as a vector (a one-joint model)
-        J = np.reshape(pin.computeFrameJacobian(model, data, q, self.chain.frame_id(frame), pin.LOCAL_WORLD_ALIGNED), (6, model.nv))[
-            :, free
-        ]
-        rhs = np.zeros((nf + self.n_rows, 6))
-        rhs[:nf] = J.T
-        _, _, solution, info = _dgesv(kkt, rhs)
+        J = np.reshape(pin.computeFrameJacobian(model, data, q, self.chain.frame_id(frame), pin.LOCAL_WORLD_ALIGNED), (6, model.nv))
+        residual = np.zeros((self.n_free + self.n_rows, 6))
+        residual[: self.n_free] = -J[:, self.free].T  # an added wrench w: d(stationarity)/dw = -J_f^T
+        dq, _ = self._linearised(q, lam, loads, np.zeros((model.nv, 6)), residual, exact=True)
+        C = J @ dq
+        if multipliers is None and loads.is_zero:
+            C = 0.5 * (C + C.T)  # symmetric to rounding: K and the Jacobians only
+        return C
+
+    def _linearised(
+        self, q: np.ndarray, lam: np.ndarray, loads: Loads, D: np.ndarray, R: np.ndarray, exact: bool
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Solve the linearised KKT system for the columns of held motions ``D`` and residual derivatives ``R``."""
+        nf, nr = self.n_free, self.n_rows
+        H = self.lagrangian_hessian(q, lam, loads, exact)
+        _, A = self._constraints(q)
+        rhs = R.copy()
+        rhs[:nf] += H @ D
+        rhs[nf:] += A @ D
+        kkt = np.empty((nf + nr, nf + nr))
+        kkt[:nf, :nf] = H[:, self.free]
+        kkt[:nf, nf:] = A[:, self.free].T
+        kkt[nf:, :nf] = A[:, self.free]
+        kkt[nf:, nf:] = 0.0
+        _, _, solution, info = _dgesv(kkt, -rhs)
         if info != 0 or not np.all(np.isfinite(solution)):
             raise ElastostaticError("singular KKT system: a singular posture (the stiffness matrix loses rank)")
-        response = solution[:nf]
-        C = J @ response
-        return 0.5 * (C + C.T)
+        dq = D.copy()
+        dq[self.free] += solution[:nf]
+        return dq, solution[nf:]
 
     # ---- sensitivity (implicit function theorem through the KKT conditions) ---------
     def kkt_residual(self, q: np.ndarray, lam: np.ndarray, loads: Loads = NO_LOAD) -> np.ndarray:
@@ -438,21 +469,7 @@ class ElastostaticSolver:
         if np.any(D[self.free]):
             raise ElastostaticError("directions may move held (actuated) joints only; their rows of free joints must be zero")
         q, lam = np.asarray(equilibrium.q, dtype=float), np.asarray(equilibrium.multipliers, dtype=float)
-        H = self.lagrangian_hessian(q, lam, loads, exact)
-        _, A = self._constraints(q)
-        rhs = R.copy()
-        rhs[:nf] += H @ D
-        rhs[nf:] += A @ D
-        kkt = np.zeros((nf + nr, nf + nr))
-        kkt[:nf, :nf] = H[:, self.free]
-        kkt[:nf, nf:] = A[:, self.free].T
-        kkt[nf:, :nf] = A[:, self.free]
-        _, _, solution, info = _dgesv(kkt, -rhs)
-        if info != 0 or not np.all(np.isfinite(solution)):
-            raise ElastostaticError("singular KKT system: a singular posture (the stiffness matrix loses rank)")
-        dq = D.copy()
-        dq[self.free] += solution[:nf]
-        return dq, solution[nf:]
+        return self._linearised(q, lam, loads, D, R, exact)
 
     def cut_wrenches(self, equilibrium: Equilibrium) -> list[tuple[str, np.ndarray, np.ndarray]]:
         """Per loop: its name, the wrench the cut exerts on the second frame's body.

@@ -63,6 +63,7 @@ class ElastostaticResult(NamedTuple):
         bar_axial_forces_N: Bar spring name -> axial force (tension positive) [N].
         cut_wrenches: The wrench at every loop cut.
         equilibrium: The generic solver's result (multipliers, residuals, iterations).
+        loads: The loads it was solved under.
     """
 
     rho: np.ndarray
@@ -76,6 +77,7 @@ class ElastostaticResult(NamedTuple):
     bar_axial_forces_N: dict[str, float]
     cut_wrenches: tuple[CutWrench, ...]
     equilibrium: Equilibrium
+    loads: Loads = NO_LOAD
 
 
 class CartesianStiffness(NamedTuple):
@@ -208,9 +210,9 @@ class ElastostaticModel:
         except ElastostaticError as exc:
             where = posture or f"rho = {np.round(rho * 1e3, 6).tolist()} mm"
             raise ElastostaticError(f"{where}: {exc}") from None
-        return self._result(rho, eq)
+        return self._result(rho, eq, loads)
 
-    def _result(self, rho: np.ndarray, eq: Equilibrium) -> ElastostaticResult:
+    def _result(self, rho: np.ndarray, eq: Equilibrium, loads: Loads = NO_LOAD) -> ElastostaticResult:
         model, data = self.model, self.data
         pin.framesForwardKinematics(model, data, eq.q)
         placement = data.oMf[self._tcp]
@@ -238,15 +240,22 @@ class ElastostaticModel:
             bar_forces,
             cuts,
             eq,
+            loads,
         )
 
     def stiffness(self, result: ElastostaticResult) -> CartesianStiffness:
         """Cartesian stiffness of the platform at the TCP, at an equilibrium.
 
+        The tangent stiffness: the springs plus the geometric stiffness of the preload
+        (the equilibrium's multipliers) and of the loads it was solved under. A dead
+        moment in world axes is not conservative: the tangent stiffness is then not
+        quite symmetric (3e-5 relative for 1-2 N m at the TCP); ``matrix`` is its
+        symmetric part.
+
         Raises:
             ElastostaticError: the posture is singular (the compliance loses rank).
         """
-        C = self.solver.compliance(np.asarray(result.q), "tcp")
+        C = self.solver.compliance(np.asarray(result.q), "tcp", result.equilibrium.multipliers, result.loads)
         eigenvalues = np.linalg.eigvalsh(C)
         if eigenvalues[0] <= 1e-12 * eigenvalues[-1]:
             raise ElastostaticError("singular compliance: the posture is singular")
