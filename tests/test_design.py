@@ -17,8 +17,10 @@ from orthoglide_pin.machine.pss import PSSModel
 from orthoglide_pin.study.design import (
     Criterion,
     DesignError,
+    CandidateSet,
     build_candidates,
     design_protocol,
+    direct_swap_values,
     expand_parameters,
     swap_values,
     workspace_tcp_jacobians,
@@ -169,6 +171,28 @@ def test_exchange_formula_equals_the_direct_covariance(sensitivity, rng):
                 else:
                     direct = np.linalg.slogdet(V)[1]
                 assert fast[c] == pytest.approx(direct, rel=1e-8, abs=1e-10), (kind, position, c)
+
+
+@pytest.mark.parametrize("k", [3, 6, 8])
+def test_rank_two_swap_equals_the_direct_batched_covariance_on_random_candidates(rng, k):
+    """The closed-form swap (one rank-two update per candidate) against every candidate's
+    design rebuilt and its covariance computed in full (:func:`direct_swap_values`)."""
+    m, n = 60, k + 4
+    for trial in range(4):
+        J = rng.normal(size=(m, k)) * rng.uniform(0.1, 10.0, size=k)  # unequal column scales
+        gauges = rng.integers(0, 7 if trial % 2 else 40, size=m)  # few shared gauges, or many
+        candidates = CandidateSet(tuple(range(m)), J, gauges, np.zeros(m), np.zeros(m), m, m)
+        W = rng.normal(size=(11, 3, k))
+        for kind in ("params", "tcp", "d-optimal"):
+            criterion = Criterion(kind, 0.02, W)
+            chosen = rng.choice(m, size=n, replace=False).tolist()
+            for position in (0, n // 2, n - 1):
+                fast = swap_values(candidates, chosen, position, criterion)
+                direct = direct_swap_values(candidates, chosen, position, criterion)
+                finite = np.isfinite(direct)
+                assert finite.sum() > m // 2
+                np.testing.assert_array_equal(np.isfinite(fast), finite)
+                np.testing.assert_allclose(fast[finite], direct[finite], rtol=1e-9, atol=0.0, err_msg=f"{kind}, position {position}")
 
 
 def test_design_is_deterministic_and_no_reading_twice(sensitivity, designed):

@@ -226,6 +226,30 @@ class Criterion:
             value = np.where(sign > 0, logdet, np.inf)
         return np.where(regular, value, np.inf)
 
+    def value_of_updates(self, V0: np.ndarray, u: np.ndarray, f: np.ndarray, alpha: np.ndarray) -> np.ndarray:
+        """The criterion of ``sigma^2 (V0 + alpha_c u_c u_c^T + u_c f_c^T + f_c u_c^T)`` for each row c.
+
+        Args:
+            V0: The common part (k x k), symmetric.
+            u, f: Update vectors (m x k).
+            alpha: Update weights (m,).
+
+        Returns:
+            The criterion of each of the m covariances (m,), without forming them for
+            ``params`` (their diagonals) and ``tcp`` (traces against the workspace metric).
+        """
+        s2 = self.sigma**2
+        if self.kind == "params":
+            diagonal = np.diagonal(V0)[None, :] + alpha[:, None] * u * u + 2.0 * u * f
+            return np.sqrt(s2 * np.max(diagonal, axis=1))
+        if self.kind == "tcp":
+            metric = self.tcp_metric.reshape(len(self.tcp_metric), -1)  # w x k^2
+            outer = (alpha[:, None, None] * u[:, :, None] + 2.0 * f[:, :, None]) * u[:, None, :]  # the metric is symmetric
+            traces = metric @ V0.reshape(-1) + outer.reshape(len(u), -1) @ metric.T
+            return np.sqrt(s2 * np.max(traces, axis=1))
+        V = V0[None] + alpha[:, None, None] * u[:, :, None] * u[:, None, :] + u[:, :, None] * f[:, None, :] + f[:, :, None] * u[:, None, :]
+        return self.value_of(s2 * V, np.ones(len(u), dtype=bool))
+
 
 class Search(NamedTuple):
     """A finished exchange: chosen candidate indices, criterion value, sweeps, swaps."""
@@ -264,9 +288,19 @@ def swap_values(candidates: CandidateSet, chosen: list[int], position: int, crit
     With ``A = J^T J`` and the shared zeros, ``J^T E J = sigma^2 (A + sum_g s_g s_g^T)`` (``s_g``
     the sum of the rows of gauge g), so ``V = sigma^2 (G + G B G)``, ``G = A^-1``,
     ``B = sum_g s_g s_g^T``. Removing row k and adding candidate c changes A by rank one
-    (Sherman-Morrison from ``(A - j_k j_k^T)^-1``) and B by ``c s^T + s c^T + c c^T`` (``s``
-    the sum of the other rows of c's gauge). When the design without row k does not identify
-    the parameters, the direct batched formula is used instead.
+    (Sherman-Morrison from ``H = (A - j_k j_k^T)^-1``) and B by ``c s^T + s c^T + c c^T`` (``s``
+    the sum of the other rows of c's gauge). Expanded, every candidate's covariance is a
+    rank-two update of one matrix,
+
+    .. math::
+
+        V_c / \\sigma^2 = H + H B H + \\alpha_c u u^T + u f^T + f u^T, \\qquad
+        u = H c, \\; d = 1 + c^T u, \\; f = (H s - H B u) / d, \\;
+        \\alpha_c = (u^T B u - 2 u^T s + 1) / d^2 - 1 / d,
+
+    which :meth:`Criterion.value_of_updates` evaluates for all candidates at once. When the
+    design without row k does not identify the parameters, the direct batched formula
+    (:func:`direct_swap_values`) is used instead.
     """
     J, g = candidates.jacobian, candidates.gauges
     rest = [k for j, k in enumerate(chosen) if j != position]
@@ -276,18 +310,18 @@ def swap_values(candidates: CandidateSet, chosen: list[int], position: int, crit
     if eig[0] <= 1e3 * SINGULAR * max(eig[-1], 1e-300):
         return direct_swap_values(candidates, chosen, position, criterion)
     H = np.linalg.inv(A)
-    sums = {gauge: Jr[gr == gauge].sum(axis=0) for gauge in np.unique(gr)}
-    B = sum((np.outer(v, v) for v in sums.values()), np.zeros_like(A))
-    S = np.zeros_like(J)
-    for gauge, v in sums.items():
-        S[g == gauge] = v
+    gauges, member = np.unique(gr, return_inverse=True)
+    sums = np.zeros((len(gauges), J.shape[1]))
+    np.add.at(sums, member, Jr)
+    B = sums.T @ sums
+    slot = np.searchsorted(gauges, g).clip(max=len(gauges) - 1)
+    S = np.where((gauges[slot] == g)[:, None], sums[slot], 0.0)  # s of each candidate's gauge (0: a new gauge)
+    HB = H @ B
     u = J @ H  # H c for every candidate (H is symmetric)
-    denominator = 1.0 + np.einsum("mi,mi->m", J, u)
-    G = H[None] - np.einsum("mi,mj->mij", u, u) / denominator[:, None, None]
-    Gc = u / denominator[:, None]
-    Gs = np.einsum("mij,mj->mi", G, S)
-    V = G + G @ B @ G + np.einsum("mi,mj->mij", Gc, Gs) + np.einsum("mi,mj->mij", Gs, Gc) + np.einsum("mi,mj->mij", Gc, Gc)
-    return criterion.value_of(criterion.sigma**2 * V, np.ones(len(J), dtype=bool))
+    d = 1.0 + np.einsum("mi,mi->m", J, u)
+    f = (S @ H - u @ HB.T) / d[:, None]
+    alpha = (np.einsum("mi,mi->m", u @ B, u) - 2.0 * np.einsum("mi,mi->m", u, S) + 1.0) / d**2 - 1.0 / d
+    return criterion.value_of_updates(H + HB @ H, u, f, alpha)
 
 
 def direct_swap_values(candidates: CandidateSet, chosen: list[int], position: int, criterion: Criterion) -> np.ndarray:
@@ -424,6 +458,61 @@ def reachable_subset(jacobian: np.ndarray, names: tuple[str, ...]) -> tuple[str,
     return tuple(names[k] for k in kept)
 
 
+class DesignSpace(NamedTuple):
+    """What every design for one machine, parameter set and candidate set shares, computed once
+    (:func:`design_space`); :func:`design_in` chooses protocols in it.
+
+    Attributes:
+        names: Parameters to identify (all of them, before any ``drop_unreachable``).
+        candidates: The feasible candidates and their Jacobian rows (boundary units).
+        tcp_jacobians: dTCP/dtheta on the workspace grid (w x 3 x k), boundary units.
+        reference_jacobian: The paper's protocol's Jacobian rows (12 x k), boundary units.
+        reference_gauges: Gauge index of each of the paper's readings.
+        seconds: Wall time of building the space [s].
+        sensitivity: The reading sensitivity of the nominal machine the space was built with.
+    """
+
+    names: tuple[str, ...]
+    candidates: CandidateSet
+    tcp_jacobians: np.ndarray
+    reference_jacobian: np.ndarray
+    reference_gauges: np.ndarray
+    seconds: float
+    sensitivity: ReadingSensitivity
+
+
+def design_space(
+    geometry: Geometry,
+    names: tuple[str, ...] = SIX_PARAMETERS,
+    limits: GaugeLimits | None = None,
+    grid: int = CANDIDATE_GRID,
+    fractions: tuple[float, ...] = FRACTIONS,
+    readings: tuple[ProtocolReading, ...] | None = None,
+    sensitivity: ReadingSensitivity | None = None,
+) -> DesignSpace:
+    """The candidates, workspace TCP Jacobians and the paper's protocol, for designs on the
+    nominal machine of ``geometry`` (arguments as :func:`design_protocol`'s).
+
+    Raises:
+        DesignError: no feasible candidate, a bad grid; GeometryError: unknown parameters.
+    """
+    started = time.perf_counter()
+    names = resolve_parameters(names)
+    sensitivity = sensitivity or ReadingSensitivity(geometry.nominal())
+    candidates = build_candidates(sensitivity, names, limits or GaugeLimits(), grid, fractions, readings)
+    reference = reference_protocol(sensitivity.geometry)
+    index: dict[tuple, int] = {}
+    return DesignSpace(
+        names,
+        candidates,
+        workspace_tcp_jacobians(sensitivity, names),
+        scale_to_boundary_units(sensitivity.jacobian(names, reference.design), names),
+        np.array([index.setdefault(r.gauge, len(index)) for r in reference.readings]),
+        time.perf_counter() - started,
+        sensitivity,
+    )
+
+
 def design_protocol(
     geometry: Geometry,
     n_readings: int,
@@ -455,20 +544,43 @@ def design_protocol(
         drop_unreachable: Leave out (and report) the parameters no feasible protocol tells
             apart from those before them in ``names``, instead of refusing the set.
 
+    Several designs in the same candidate set: build it once with :func:`design_space` and
+    call :func:`design_in` for each.
+
     Raises:
         DesignError: ``n_readings`` below the number of parameters or above the candidates; a
             parameter set that no feasible protocol identifies (the combination is named).
     """
     started = time.perf_counter()
     check_sigma(sigma_mm)
-    limits = limits or GaugeLimits()
     names = resolve_parameters(names)
     if criterion not in CRITERIA:
         raise DesignError(f"unknown criterion {criterion!r}; known: {', '.join(CRITERIA)}")
     _check_count(n_readings, names)
-    nominal = geometry.nominal()
-    sensitivity = sensitivity or ReadingSensitivity(nominal)
-    candidates = build_candidates(sensitivity, names, limits, grid, fractions, readings)
+    space = design_space(geometry, names, limits, grid, fractions, readings, sensitivity)
+    result = design_in(space, n_readings, criterion, sigma_mm, seed, restarts, drop_unreachable)
+    return result._replace(seconds=time.perf_counter() - started)
+
+
+def design_in(
+    space: DesignSpace,
+    n_readings: int,
+    criterion: str = "params",
+    sigma_mm: float = 0.01,
+    seed: int = 0,
+    restarts: int = 3,
+    drop_unreachable: bool = False,
+) -> DesignResult:
+    """:func:`design_protocol` in a prepared :class:`DesignSpace` (arguments as there).
+
+    ``seconds`` of the result is the time of this design plus that of building the space.
+    """
+    started = time.perf_counter()
+    check_sigma(sigma_mm)
+    if criterion not in CRITERIA:
+        raise DesignError(f"unknown criterion {criterion!r}; known: {', '.join(CRITERIA)}")
+    names, candidates = space.names, space.candidates
+    _check_count(n_readings, names)
     if n_readings > len(candidates.readings):
         raise DesignError(
             f"{n_readings} readings asked for, but only {len(candidates.readings)} feasible candidates exist under the constraints"
@@ -476,6 +588,7 @@ def design_protocol(
     info = analyse(candidates.jacobian, names)
     out_of_reach: tuple[str, ...] = ()
     blind = tuple(describe_direction(v, names) for v in info.unidentifiable_directions)
+    columns: slice | list[int] = slice(None)  # a view while nothing is dropped: the same arrays, the same sums
     if not info.identifiable:
         if not drop_unreachable:
             raise DesignError(
@@ -483,27 +596,32 @@ def design_protocol(
             )
         kept = reachable_subset(candidates.jacobian, names)
         out_of_reach = tuple(n for n in names if n not in kept)
-        candidates = candidates._replace(jacobian=candidates.jacobian[:, [names.index(n) for n in kept]])
+        columns = [names.index(n) for n in kept]
+        candidates = candidates._replace(jacobian=candidates.jacobian[:, columns])
         names = kept
         _check_count(n_readings, names)
-    tcp_jacobians = workspace_tcp_jacobians(sensitivity, names)
+    tcp_jacobians = space.tcp_jacobians[:, :, columns]
     search = optimise(candidates, n_readings, Criterion(criterion, sigma_mm, tcp_jacobians), seed, restarts)
     order = sorted(search.chosen, key=lambda k: (candidates.gauges[k], candidates.readings[k].tcp))
     protocol = Protocol(tuple(_named(candidates.readings[k], j) for j, k in enumerate(order, start=1)))
     assessment = assess(candidates.jacobian[order], candidates.gauges[order], names, sigma_mm, tcp_jacobians)
+    if out_of_reach:  # the paper's protocol's Jacobian for the kept parameters alone, as before the space
+        reference = assess_protocol(space.sensitivity, reference_protocol(space.sensitivity.geometry), names, sigma_mm, tcp_jacobians)
+    else:
+        reference = assess(space.reference_jacobian, space.reference_gauges, names, sigma_mm, tcp_jacobians)
     return DesignResult(
         protocol,
         criterion,
         search.value,
         assessment,
-        assess_protocol(sensitivity, reference_protocol(nominal), names, sigma_mm, tcp_jacobians),
+        reference,
         [float(candidates.along_m[k] * 1e3) for k in order],
         [float(candidates.across_m[k] * 1e3) for k in order],
         len(candidates.readings),
         candidates.postures,
         candidates.considered,
         search,
-        time.perf_counter() - started,
+        time.perf_counter() - started + space.seconds,
         out_of_reach,
         blind,
     )

@@ -14,7 +14,7 @@ import numpy as np
 from ...errors import OrthoglideError
 from ...machine.geometry import SIX_PARAMETERS
 from ...machine.pss import PSSModel
-from ...study.design import design_protocol
+from ...study.design import design_in, design_space
 from ...study.protocol import reference_protocol
 from ...study.sensitivity import ReadingSensitivity
 from .. import markdown as md
@@ -47,17 +47,9 @@ def section(context: ReportContext, settings: ReportSettings) -> Section:
     sensitivity = ReadingSensitivity(geometry)
     names = SIX_PARAMETERS
     runs = [(n, "params") for n in settings.design_readings] + [(settings.design_readings[0], "tcp")]
+    space = design_space(geometry, names, grid=settings.design_grid, sensitivity=sensitivity)  # shared by every design
     designs = {
-        f"{criterion}, {n} readings": design_protocol(
-            geometry,
-            n,
-            names,
-            criterion,
-            sigma_mm=sigma,
-            restarts=settings.design_restarts,
-            grid=settings.design_grid,
-            sensitivity=sensitivity,
-        )
+        f"{criterion}, {n} readings": design_in(space, n, criterion, sigma_mm=sigma, restarts=settings.design_restarts)
         for n, criterion in runs
     }
     reference = next(iter(designs.values())).reference
