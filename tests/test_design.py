@@ -15,17 +15,19 @@ from orthoglide_pin.machine.geometry import SIX_PARAMETERS
 from orthoglide_pin.machine.postures import frame_positions
 from orthoglide_pin.machine.pss import PSSModel
 from orthoglide_pin.study.design import (
+    CandidateSet,
     Criterion,
     DesignError,
-    CandidateSet,
     build_candidates,
+    design_in,
     design_protocol,
+    design_space,
     direct_swap_values,
     expand_parameters,
     swap_values,
     workspace_tcp_jacobians,
 )
-from orthoglide_pin.study.feasibility import GaugeLimits, InfeasibleReadingError
+from orthoglide_pin.study.feasibility import GaugeLimits, InfeasibleReadingError, posture_problem, reachable_postures
 from orthoglide_pin.study.identification import identify_linear, identify_nonlinear
 from orthoglide_pin.study.measurement_model import MeasurementModel
 from orthoglide_pin.study.protocol import (
@@ -94,6 +96,35 @@ def test_every_designed_reading_is_feasible_by_an_independent_computation(design
         assert abs(across) <= limits.contact_margin, reading
         assert ends >= limits.end_clearance, reading
         assert along * 1e3 == pytest.approx(along_mm, abs=1e-9)  # the design's own figure agrees
+
+
+@pytest.mark.parametrize("wide_limits", [False, True])
+def test_vectorised_reachability_equals_the_posture_by_posture_check(rng, wide_limits):
+    """Random TCPs over and beyond the workspace (out of reach, beyond the actuator limits),
+    at and near a singular posture, at the actuator limits, not finite: one vectorised pass
+    against posture_problem. With wide actuator limits the singular posture lies within them
+    and only the eq. (5) test rejects it."""
+    prototype = PSSModel.from_geometry(PROTOTYPE)
+    nominal = PSSModel(prototype.leg_lengths, (0.001, -0.002, 0.0005), L, -10 * L, 10 * L) if wide_limits else prototype
+    points = rng.uniform(-2.0 * L, 1.5 * L, size=(400, 3))
+    points[:150] *= 0.2  # most of these inside the workspace
+    # Around the parallel singularity on the diagonal, p = L / sqrt(6) (1, 1, 1) (the three
+    # legs coplanar: eq. (5) singular), and across the actuator limits' tolerance of 1e-12 m.
+    steps = np.repeat([0.0, 1e-12, -1e-11, 1e-10, -1e-9, 1e-8, -1e-6, 1e-3], 5)
+    wobble = rng.normal(size=(len(steps), 3))
+    near = L / math.sqrt(6.0) * (1.0 + steps[:, None] * (1.0 + wobble))
+    excess = np.array([-1e-11, -1e-13, 5e-13, 2e-12, 1e-11])
+    rho = np.tile([L + prototype.rho_max, L, L + 0.3 * prototype.rho_min], (len(excess), 1))
+    rho[:, 0] += excess
+    edge = prototype.direct_kinematics(rho, check_limits=False)
+    points = np.concatenate([points, near, edge, [[np.nan, 0.0, 0.0], [0.0, np.inf, 0.0]]])
+    expected = np.array([posture_problem(nominal, p) is None for p in points])
+    assert 50 < expected.sum() < len(points) - 50  # both kinds well represented
+    if wide_limits:  # the singularity test rejects some of the points near it, not all
+        assert 0 < expected[400:440].sum() < 40
+    else:  # the limits' tolerance keeps the first three edge points, not the last two
+        np.testing.assert_array_equal(expected[440:445], [True, True, True, False, False])
+    np.testing.assert_array_equal(reachable_postures(nominal, points), expected)
 
 
 def test_tighter_constraints_are_honoured_and_cost_precision(sensitivity, designed):
@@ -193,6 +224,19 @@ def test_rank_two_swap_equals_the_direct_batched_covariance_on_random_candidates
                 assert finite.sum() > m // 2
                 np.testing.assert_array_equal(np.isfinite(fast), finite)
                 np.testing.assert_allclose(fast[finite], direct[finite], rtol=1e-9, atol=0.0, err_msg=f"{kind}, position {position}")
+
+
+def test_designs_in_one_shared_space_equal_designs_built_alone(sensitivity):
+    """The report's path (one DesignSpace, several designs in turn) against one
+    design_protocol call per design, each building its own candidates."""
+    space = design_space(PROTOTYPE, SIX_PARAMETERS, grid=4, sensitivity=sensitivity)
+    for n, criterion in ((8, "params"), (10, "d-optimal"), (8, "tcp")):
+        shared = design_in(space, n, criterion, restarts=1)
+        alone = design_protocol(PROTOTYPE, n, SIX_PARAMETERS, criterion, restarts=1, grid=4)
+        assert shared.protocol == alone.protocol
+        assert shared.value == alone.value
+        assert shared.assessment == alone.assessment
+        assert shared.reference == alone.reference
 
 
 def test_design_is_deterministic_and_no_reading_twice(sensitivity, designed):

@@ -39,3 +39,26 @@ def test_experiment_design_section(tmp_path):
     reference_map = np.array(data["tcp_std_map_mm"]["maps"]["the paper's protocol"], dtype=float)
     assert reference_map[k, k] == pytest.approx(expected, rel=1e-6)
     assert "| the paper's (12 readings) |" in section.markdown
+
+
+def test_tcp_std_map_equals_the_point_by_point_computation(rng):
+    """The batched map against eq. (5) evaluated one grid point at a time (NaN out of reach)."""
+    from orthoglide_pin.errors import OrthoglideError
+    from orthoglide_pin.machine.pss import PSSModel
+
+    A = rng.normal(size=(6, 6))
+    V = 1e-4 * (A @ A.T + 0.1 * np.eye(6))  # a random covariance [mm^2]
+    xs_mm, values = experiment_design.tcp_std_map(PROTOTYPE, V, 13)
+    nominal = PSSModel.from_geometry(PROTOTYPE)
+    expected = np.full((13, 13), np.nan)
+    for i, y in enumerate(xs_mm * 1e-3):
+        for j, x in enumerate(xs_mm * 1e-3):
+            p = np.array([x, y, 0.0])
+            try:
+                J = np.hstack(nominal.jacobians(p, nominal.inverse_kinematics(p)))
+            except OrthoglideError:
+                continue
+            expected[i, j] = math.sqrt(np.trace(J @ V @ J.T))
+    assert 0 < np.isnan(expected).sum() < 100  # the slice's corners lie out of reach
+    np.testing.assert_array_equal(np.isnan(values), np.isnan(expected))
+    np.testing.assert_allclose(values, expected, rtol=1e-9)

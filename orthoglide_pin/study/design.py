@@ -42,8 +42,8 @@ from ..errors import OrthoglideError
 from ..machine.geometry import SIX_PARAMETERS, Geometry, parameter_unit
 from ..machine.pss import PSSModel
 from .covariance import check_sigma
-from .feasibility import GaugeLimits, nominal_displacements, posture_problem
-from .identifiability import analyse, describe_direction, scale_to_boundary_units
+from .feasibility import GaugeLimits, nominal_displacements, reachable_postures
+from .identifiability import Identifiability, analyse, describe_direction, scale_to_boundary_units
 from .protocol import AXES, Protocol, ProtocolReading, reference_protocol
 from .sensitivity import ReadingSensitivity, resolve_parameters
 
@@ -109,18 +109,15 @@ def candidate_postures(geometry: Geometry, grid: int = CANDIDATE_GRID) -> np.nda
         raise DesignError(f"the candidate grid needs at least 2 values per actuator, got {grid!r}")
     nominal = PSSModel.from_geometry(geometry.nominal())
     axis = geometry.L + np.linspace(geometry.rho_min, geometry.rho_max, grid)
-    tcps = []
-    for rho in itertools.product(axis, axis, axis):
-        try:
-            tcps.append(nominal.direct_kinematics(np.array(rho)))
-        except OrthoglideError:  # no assembly there: not a candidate
-            continue
+    rho = np.array(list(itertools.product(axis, axis, axis)))
+    tcps = [nominal.direct_kinematics(rho[nominal.assembles(rho)])]  # where there is no assembly: not a candidate
     for leg in range(3):
         for stroke in (geometry.rho_max, geometry.rho_min):
-            p = np.zeros(3)
-            p[leg] = stroke
+            p = np.zeros((1, 3))
+            p[0, leg] = stroke
             tcps.append(p)
-    out = [p for p in tcps if np.linalg.norm(p) > 1e-9 and posture_problem(nominal, p) is None]
+    points = np.concatenate(tcps)
+    out = points[(np.linalg.norm(points, axis=1) > 1e-9) & reachable_postures(nominal, points)]
     return np.unique(np.round(np.array(out), 12), axis=0)
 
 
@@ -200,6 +197,10 @@ class Criterion:
         self.kind = kind
         self.sigma = sigma_mm
         self.tcp_metric = None if tcp_jacobians is None else np.einsum("wai,waj->wij", tcp_jacobians, tcp_jacobians)
+        if self.tcp_metric is not None:  # upper triangles, off-diagonal entries doubled: (k(k+1)/2 x w)
+            self._upper = np.triu_indices(self.tcp_metric.shape[-1])
+            doubled = np.where(self._upper[0] == self._upper[1], 1.0, 2.0)
+            self._packed_metric = np.ascontiguousarray((self.tcp_metric[:, self._upper[0], self._upper[1]] * doubled).T)
 
     def covariances(self, J: np.ndarray, gauges: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Least-squares covariances (b x k x k) of designs J (b x n x k) and which are regular (b,)."""
@@ -242,10 +243,12 @@ class Criterion:
         if self.kind == "params":
             diagonal = np.diagonal(V0)[None, :] + alpha[:, None] * u * u + 2.0 * u * f
             return np.sqrt(s2 * np.max(diagonal, axis=1))
-        if self.kind == "tcp":
-            metric = self.tcp_metric.reshape(len(self.tcp_metric), -1)  # w x k^2
-            outer = (alpha[:, None, None] * u[:, :, None] + 2.0 * f[:, :, None]) * u[:, None, :]  # the metric is symmetric
-            traces = metric @ V0.reshape(-1) + outer.reshape(len(u), -1) @ metric.T
+        if self.kind == "tcp":  # trace(V M_w) = sum over i <= j of the update's entries times the packed metric
+            i, j = self._upper
+            update = alpha[:, None] * u[:, i] * u[:, j] + f[:, i] * u[:, j] + u[:, i] * f[:, j]
+            traces = np.einsum("ij,wij->w", V0, self.tcp_metric)[None, :] + np.einsum(
+                "mp,pw->mw", update, self._packed_metric
+            )  # einsum: no BLAS threads
             return np.sqrt(s2 * np.max(traces, axis=1))
         V = V0[None] + alpha[:, None, None] * u[:, :, None] * u[:, None, :] + u[:, :, None] * f[:, None, :] + f[:, :, None] * u[:, None, :]
         return self.value_of(s2 * V, np.ones(len(u), dtype=bool))
@@ -266,12 +269,21 @@ def _regularised_d(J: np.ndarray, eps: float) -> np.ndarray:
 
 
 def greedy(candidates: CandidateSet, n: int, criterion: Criterion) -> list[int]:
-    """Add readings one at a time, each the best for the criterion given those before."""
+    """Add readings one at a time, each the best for the criterion given those before.
+
+    Once the readings chosen identify the parameters, every candidate's addition is one
+    rank-two update (:func:`added_values`); before, the direct batched formula.
+    """
     J, g = candidates.jacobian, candidates.gauges
     k = J.shape[1]
     eps = 1e-8 * float(np.max(np.sum(J * J, axis=0)))
     chosen: list[int] = []
     for _ in range(n):
+        added = added_values(candidates, chosen, criterion) if len(chosen) >= k else None
+        if added is not None:
+            added[chosen] = np.inf
+            chosen.append(int(np.argmin(added)))
+            continue
         rest = np.setdiff1d(np.arange(len(J)), chosen)
         Js = np.concatenate([np.broadcast_to(J[chosen], (len(rest), len(chosen), k)), J[rest][:, None, :]], axis=1)
         gs = np.concatenate([np.broadcast_to(g[chosen], (len(rest), len(chosen))), g[rest][:, None]], axis=1)
@@ -298,17 +310,25 @@ def swap_values(candidates: CandidateSet, chosen: list[int], position: int, crit
         u = H c, \\; d = 1 + c^T u, \\; f = (H s - H B u) / d, \\;
         \\alpha_c = (u^T B u - 2 u^T s + 1) / d^2 - 1 / d,
 
-    which :meth:`Criterion.value_of_updates` evaluates for all candidates at once. When the
-    design without row k does not identify the parameters, the direct batched formula
-    (:func:`direct_swap_values`) is used instead.
+    which :meth:`Criterion.value_of_updates` evaluates for all candidates at once
+    (:func:`added_values` of the design without row k). When the design without row k does
+    not identify the parameters, the direct batched formula (:func:`direct_swap_values`) is
+    used instead.
     """
+    values = added_values(candidates, [k for j, k in enumerate(chosen) if j != position], criterion)
+    return values if values is not None else direct_swap_values(candidates, chosen, position, criterion)
+
+
+def added_values(candidates: CandidateSet, rows: list[int], criterion: Criterion) -> np.ndarray | None:
+    """Criterion of the design of readings ``rows`` plus each candidate in turn (see
+    :func:`swap_values` for the formula); None when ``rows`` alone do not identify the
+    parameters well (smallest eigenvalue of ``J^T J`` below ``1e3 SINGULAR`` of the largest)."""
     J, g = candidates.jacobian, candidates.gauges
-    rest = [k for j, k in enumerate(chosen) if j != position]
-    Jr, gr = J[rest], g[rest]
+    Jr, gr = J[rows], g[rows]
     A = Jr.T @ Jr
     eig = np.linalg.eigvalsh(A)
     if eig[0] <= 1e3 * SINGULAR * max(eig[-1], 1e-300):
-        return direct_swap_values(candidates, chosen, position, criterion)
+        return None
     H = np.linalg.inv(A)
     gauges, member = np.unique(gr, return_inverse=True)
     sums = np.zeros((len(gauges), J.shape[1]))
@@ -470,6 +490,7 @@ class DesignSpace(NamedTuple):
         reference_gauges: Gauge index of each of the paper's readings.
         seconds: Wall time of building the space [s].
         sensitivity: The reading sensitivity of the nominal machine the space was built with.
+        identifiability: What the whole candidate set identifies of ``names``.
     """
 
     names: tuple[str, ...]
@@ -479,6 +500,7 @@ class DesignSpace(NamedTuple):
     reference_gauges: np.ndarray
     seconds: float
     sensitivity: ReadingSensitivity
+    identifiability: Identifiability
 
 
 def design_space(
@@ -510,6 +532,7 @@ def design_space(
         np.array([index.setdefault(r.gauge, len(index)) for r in reference.readings]),
         time.perf_counter() - started,
         sensitivity,
+        analyse(candidates.jacobian, names),
     )
 
 
@@ -585,7 +608,7 @@ def design_in(
         raise DesignError(
             f"{n_readings} readings asked for, but only {len(candidates.readings)} feasible candidates exist under the constraints"
         )
-    info = analyse(candidates.jacobian, names)
+    info = space.identifiability
     out_of_reach: tuple[str, ...] = ()
     blind = tuple(describe_direction(v, names) for v in info.unidentifiable_directions)
     columns: slice | list[int] = slice(None)  # a view while nothing is dropped: the same arrays, the same sums

@@ -29,7 +29,7 @@ import numpy as np
 
 from ..errors import OrthoglideError
 from ..machine.geometry import Geometry
-from ..machine.pss import PSSModel
+from ..machine.pss import SINGULARITY_TOLERANCE, PSSModel
 
 if TYPE_CHECKING:  # pragma: no cover
     from .protocol import ProtocolReading
@@ -122,6 +122,29 @@ def posture_problem(geometry: Geometry | PSSModel, tcp) -> str | None:
     except OrthoglideError as exc:
         return str(exc)
     return None
+
+
+def reachable_postures(nominal: PSSModel, tcps) -> np.ndarray:
+    """Which commanded TCPs ``tcps`` [m] (n x 3) the machine ``nominal`` takes within its
+    actuator limits and away from singularities: :func:`posture_problem` ``is None`` for
+    each row, in one vectorised pass (the same tests: eq. (3) reaches, the actuator values
+    lie within the limits, the eq. (5) matrix is regular).
+
+    Returns:
+        Booleans (n,).
+    """
+    p = np.atleast_2d(np.asarray(tcps, dtype=float))
+    ok = np.all(np.isfinite(p), axis=1)
+    p = np.where(ok[:, None], p, 0.0)
+    radicand = np.square(nominal.leg_lengths) - (np.sum(p * p, axis=-1, keepdims=True) - p * p)
+    ok &= np.all(radicand >= 0.0, axis=1)
+    rho = nominal.inverse_kinematics(np.where(ok[:, None], p, 0.0), check_limits=False)
+    lo, hi = nominal.L + nominal.rho_min - 1e-12, nominal.L + nominal.rho_max + 1e-12
+    ok &= np.all((rho >= lo) & (rho <= hi), axis=1)
+    M = np.repeat(p[:, None, :], 3, axis=1)
+    M[:, range(3), range(3)] = p - (rho + np.asarray(nominal.drho))
+    ok &= np.abs(np.linalg.det(M)) >= SINGULARITY_TOLERANCE * nominal.L**3
+    return ok
 
 
 def reading_problems(geometry: Geometry, reading: ProtocolReading, limits: GaugeLimits) -> list[str]:

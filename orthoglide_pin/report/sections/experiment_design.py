@@ -11,12 +11,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...errors import OrthoglideError
 from ...machine.geometry import SIX_PARAMETERS
 from ...machine.pss import PSSModel
 from ...study.design import design_in, design_space
+from ...study.feasibility import reachable_postures
 from ...study.protocol import reference_protocol
-from ...study.sensitivity import ReadingSensitivity
+from ...study.sensitivity import ReadingSensitivity, reading_sensitivity
 from .. import markdown as md
 from .. import plots
 from ..section import ReportContext, Section, report_geometry
@@ -24,27 +24,32 @@ from ..settings import ReportSettings
 
 
 def tcp_std_map(geometry, covariance_mm2: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
-    """TCP std [mm] on an n x n grid of the z = 0 slice (NaN outside the actuator limits)."""
+    """TCP std [mm] on an n x n grid of the z = 0 slice (NaN outside the actuator limits).
+
+    The std at p is ``sqrt(trace(J V J^T))`` with ``J = [dp/d(drho), dp/dL]`` (eq. 5 of the
+    nominal machine, mm per mm): all reachable grid points in one batched pass.
+
+    Returns:
+        The grid values [mm] (n,) and the map (n x n, rows along y, columns along x).
+    """
     xs = np.linspace(geometry.rho_min, geometry.rho_max, n)
     nominal = PSSModel.from_geometry(geometry.nominal())
-    out = np.full((n, n), np.nan)
-    for i, y in enumerate(xs):
-        for j, x in enumerate(xs):
-            p = np.array([x, y, 0.0])
-            try:
-                rho = nominal.inverse_kinematics(p)
-                J_rho, J_L = nominal.jacobians(p, rho)
-            except OrthoglideError:
-                continue
-            J = np.hstack([J_rho, J_L])  # mm per mm
-            out[i, j] = float(np.sqrt(np.trace(J @ covariance_mm2 @ J.T)))
-    return xs * 1e3, out
+    x, y = np.meshgrid(xs, xs)
+    points = np.stack([x.ravel(), y.ravel(), np.zeros(n * n)], axis=1)
+    ok = reachable_postures(nominal, points)
+    out = np.full(n * n, np.nan)
+    if ok.any():
+        p = points[ok]
+        J = np.concatenate(nominal.jacobians(p, nominal.inverse_kinematics(p)), axis=2)  # mm per mm
+        out[ok] = np.sqrt(np.einsum("wai,ij,waj->w", J, covariance_mm2, J))
+    return xs * 1e3, out.reshape(n, n)
 
 
 def section(context: ReportContext, settings: ReportSettings) -> Section:
     """Protocols compared: std per parameter, TCP std over the workspace, the readings chosen."""
     geometry, sigma = context.geometry.nominal(), context.sigma_mm
-    sensitivity = ReadingSensitivity(geometry)
+    # The report's machine when its geometry is nominal (its sensitivity shared with the sensitivity section).
+    sensitivity = reading_sensitivity(context.machine) if context.geometry == geometry else ReadingSensitivity(geometry)
     names = SIX_PARAMETERS
     runs = [(n, "params") for n in settings.design_readings] + [(settings.design_readings[0], "tcp")]
     space = design_space(geometry, names, grid=settings.design_grid, sensitivity=sensitivity)  # shared by every design
