@@ -87,7 +87,9 @@ def test_postures_section_tcp_equals_the_pss_model_and_rho_the_commands(context,
 
 
 def test_validation_section_reading_changes_follow_the_implicit_jacobian(context, tmp_path):
-    s = validation.section(context, TINY)
+    # the rigid closure, as the reading Jacobian below (the elastic one: the next test)
+    s = validation.section(context, ReportSettings(**{**TINY.__dict__, "closure": "rigid"}))
+    assert s.data["model_validation_closure"] == "rigid"
     _check_record(s, tmp_path)
     assert s.data["six_parameters"]["max_tcp_difference_mm"] < 1e-9
     assert s.data["six_parameters"]["geometries"] == 2
@@ -109,6 +111,27 @@ def test_validation_section_reading_changes_follow_the_implicit_jacobian(context
         first_order_mm = np.max(np.abs(column)) * from_boundary(r["parameter"], 0.1) * 1e3
         assert r["max_reading_change_mm"] == pytest.approx(first_order_mm, rel=1e-2), r["parameter"]
     assert s.markdown.count("\n| ") == 1 + len(ERROR_PARAMETERS)  # header + one row at 0.1 per parameter
+
+
+def test_validation_section_elastic_by_default(context, tmp_path):
+    """The elastic closure (the default) equals the rigid one where the loops close (the six
+    parameters, the axis offsets, ...) and differs where they cannot (a rigid misfit)."""
+    assert TINY.closure == "elastic"
+    elastic = validation.section(context, TINY)
+    _check_record(elastic, tmp_path)
+    rigid = validation.section(context, ReportSettings(**{**TINY.__dict__, "closure": "rigid"}))
+    assert elastic.data["model_validation_closure"] == "elastic" and "elastostatic equilibrium" in elastic.markdown
+    assert elastic.data["six_parameters"]["max_tcp_difference_mm"] < 1e-9
+    pairs = list(zip(elastic.data["beyond_assumptions"], rigid.data["beyond_assumptions"]))
+    for e, r in pairs:
+        assert e["parameter"] == r["parameter"] and e["closure_residual_mm"] == r["closure_residual_mm"]  # the rigid misfit
+        if r["closure_residual_mm"] < 1e-9:
+            assert abs(e["max_tcp_difference_mm"] - r["max_tcp_difference_mm"]) < 1e-9
+            assert abs(e["max_reading_change_mm"] - r["max_reading_change_mm"]) < 1e-9
+        else:
+            assert abs(e["max_tcp_difference_mm"] - r["max_tcp_difference_mm"]) > 1e-3 * r["max_tcp_difference_mm"], e["parameter"]
+    closing = [e["parameter"] for e, _ in pairs if e["closure_residual_mm"] < 1e-9]
+    assert "axis_offset_x_a" in closing and "axis_tilt_x_a" not in closing
 
 
 def test_sensitivity_section_against_finite_differences_and_sampled_noise(context, tmp_path, rng):

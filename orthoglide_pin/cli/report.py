@@ -15,19 +15,28 @@ def add_parser(subparsers) -> None:
     parser.add_argument("--sigma", type=float, default=0.01, metavar="MM", help="gauge noise std [mm] (default 0.01)")
     parser.add_argument("--force", action="store_true", help="replace an existing output folder")
     parser.add_argument("--quick", action="store_true", help="reduced settings (a few seconds; for tests)")
+    parser.add_argument(
+        "--closure",
+        choices=("elastic", "rigid"),
+        default="elastic",
+        help="the full model of the model validation: elastic (unloaded elastostatic equilibrium, default) or rigid (least squares)",
+    )
     parser.set_defaults(handler=run)
 
 
 def run(args: argparse.Namespace) -> int:
+    import dataclasses
+
     from ..report.report import QUICK, ReportSettings, write_report
 
     geometry = geometry_from_args(args)
+    settings = dataclasses.replace(QUICK if args.quick else ReportSettings(), closure=args.closure)
     out = write_report(
         args.out,
         geometry,
         sigma_mm=args.sigma,
         force=args.force,
-        settings=QUICK if args.quick else ReportSettings(),
+        settings=settings,
         geometry_source=args.geometry or "built-in prototype",
     )
     print(f"wrote {out}/report.md, report.html, report.json and the plots")

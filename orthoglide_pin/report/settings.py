@@ -24,6 +24,9 @@ class ReportSettings:
         design_readings: Readings of the designed protocols compared with the paper's.
         design_grid: Actuator values per axis of the designs' candidate postures.
         design_restarts: Random restarts of each design's exchange.
+        closure: The full model's closure where the report solves it (the model
+            validation): ``"elastic"`` (the unloaded elastostatic equilibrium) or ``"rigid"``
+            (the least-squares rigid closure).
     """
 
     samples: int = 20
@@ -38,6 +41,7 @@ class ReportSettings:
     design_readings: tuple[int, ...] = (12, 24)
     design_grid: int = 9
     design_restarts: int = 3
+    closure: str = "elastic"
 
 
 #: Reduced settings: the whole report in a few seconds (tests, ``orthoglide report --quick``).

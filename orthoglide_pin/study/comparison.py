@@ -18,7 +18,6 @@ import itertools
 from typing import NamedTuple
 
 import numpy as np
-import pinocchio as pin
 
 from ..errors import UnreachableError
 from ..machine.gauges import pss_readings
@@ -26,6 +25,7 @@ from ..machine.geometry import ERROR_PARAMETERS, PROTOTYPE, Geometry, from_bound
 from ..machine.machine import Machine
 from ..machine.postures import POSTURES, commanded_actuators
 from ..machine.pss import PSSModel
+from .full_model import FullModelPoses, full_model_observations, full_model_poses
 
 #: Default magnitudes of the error parameters, in their boundary units.
 DEFAULT_MAGNITUDES = {"mm": (0.05, 0.1, 0.5), "deg": (0.05, 0.1, 0.5)}
@@ -93,35 +93,49 @@ class Discrepancy(NamedTuple):
         }
 
 
-def discrepancy(geometry: Geometry, grid: int = 3, pss_geometry: Geometry | None = None, machine: Machine | None = None) -> Discrepancy:
+def discrepancy(
+    geometry: Geometry,
+    grid: int = 3,
+    pss_geometry: Geometry | None = None,
+    machine: Machine | None = None,
+    closure: str = "rigid",
+) -> Discrepancy:
     """Full model of ``geometry`` against the PSS model of ``pss_geometry``'s six parameters.
 
     ``pss_geometry`` defaults to ``geometry`` (the PSS model ignores what it cannot see).
     ``machine``: a machine to move to ``geometry`` (in place) instead of building one.
+    ``closure``: the full model's closure, ``"rigid"`` (least squares) or ``"elastic"``
+    (elastostatic equilibrium; see :mod:`orthoglide_pin.study.full_model`). Either way
+    :attr:`Discrepancy.max_closure_residual_m` is the rigid closure's residual: how far
+    the rigid loops are from closing (the elastic closure closes them by deforming).
     """
+    return _discrepancy(geometry, grid, pss_geometry, machine, closure)[0]
+
+
+def _discrepancy(
+    geometry: Geometry,
+    grid: int,
+    pss_geometry: Geometry | None,
+    machine: Machine | None,
+    closure: str,
+    deformations: np.ndarray | None = None,
+) -> tuple[Discrepancy, FullModelPoses]:
     pss_geometry = pss_geometry or geometry
     pss = PSSModel.from_geometry(pss_geometry)
     if machine is None:
         machine = Machine(geometry)
     machine.set_geometry(geometry)
-    solver = machine.solver
-    model, data = solver.model, solver.model.createData()
-    tcp_id = solver.omodel.frame_id("tcp")
     samples, unreachable = reachable_samples(geometry, grid)
-    predicted = pss.direct_kinematics(samples)
-    tcp_diff = angle = residual = 0.0
-    q = None
-    for rho, p_pss in zip(samples, predicted):
-        result = solver.solve(rho)
-        q = result.q
-        pin.forwardKinematics(model, data, q)
-        placement = pin.updateFramePlacement(model, data, tcp_id)
-        tcp_diff = max(tcp_diff, float(np.linalg.norm(placement.translation - p_pss)))
-        angle = max(angle, float(np.linalg.norm(pin.log3(placement.rotation))))
-        residual = max(residual, result.residual_m)
-    readings = machine.readings().readings
+    if deformations is not None and len(deformations) != len(samples):
+        deformations = None
+    poses = full_model_poses(machine, samples, closure, deformations=deformations)
+    tcp_diff = float(np.max(np.linalg.norm(poses.tcp - pss.direct_kinematics(samples), axis=1)))
+    readings = full_model_observations(machine, closure=closure)
     reading_diff = float(np.max(np.abs(readings - pss_readings(pss_geometry))))
-    return Discrepancy(tcp_diff, angle, residual, reading_diff, len(samples), unreachable)
+    result = Discrepancy(
+        tcp_diff, float(np.max(poses.rotation_rad)), float(np.max(poses.rigid_residual_m)), reading_diff, len(samples), unreachable
+    )
+    return result, poses
 
 
 def random_six_parameter_geometry(rng: np.random.Generator, base: Geometry = PROTOTYPE, scale_m: float = 0.005) -> Geometry:
@@ -130,17 +144,18 @@ def random_six_parameter_geometry(rng: np.random.Generator, base: Geometry = PRO
 
 
 def six_parameter_agreement(
-    base: Geometry = PROTOTYPE, samples: int = 20, seed: int = 0, grid: int = 3, machine: Machine | None = None
+    base: Geometry = PROTOTYPE, samples: int = 20, seed: int = 0, grid: int = 3, machine: Machine | None = None, closure: str = "rigid"
 ) -> Discrepancy:
     """Worst full-vs-PSS discrepancy over ``base`` and ``samples`` random six-parameter draws.
 
-    One machine (``machine``, or one built here) is moved through the geometries.
+    One machine (``machine``, or one built here) is moved through the geometries;
+    ``closure`` as in :func:`discrepancy`.
     """
     base = base.nominal_with(drho=base.drho, dL=base.dL)
     rng = np.random.default_rng(seed)
     geometries = [base] + [random_six_parameter_geometry(rng, base) for _ in range(samples)]
     machine = machine or Machine(base)
-    results = [discrepancy(g, grid, machine=machine) for g in geometries]
+    results = [discrepancy(g, grid, machine=machine, closure=closure) for g in geometries]
     return Discrepancy(
         max(r.max_tcp_difference_m for r in results),
         max(r.max_orientation_error_rad for r in results),
@@ -181,19 +196,29 @@ def beyond_assumptions(
     grid: int = 3,
     progress=None,
     machine: Machine | None = None,
+    closure: str = "rigid",
 ) -> list[ErrorEffect]:
     """Discrepancy caused by each error parameter alone, at each magnitude.
 
-    One machine (``machine``, or one built here) is moved through the geometries.
+    One machine (``machine``, or one built here) is moved through the geometries;
+    ``closure`` as in :func:`discrepancy`. With the elastic closure, each magnitude's
+    equilibria start from the previous magnitude's deformations scaled to the new
+    magnitude (the deformation is nearly proportional to a small error).
     """
     magnitudes = magnitudes or DEFAULT_MAGNITUDES
     machine = machine or Machine(base)
     out = []
     for name in parameters:
         unit = parameter_unit(name)
+        previous: tuple[float, FullModelPoses] | None = None
         for value in magnitudes[unit]:
             geometry = base.with_parameter(name, base.parameter(name) + from_boundary(name, value))
-            out.append(ErrorEffect(name, value, unit, discrepancy(geometry, grid, pss_geometry=base, machine=machine)))
+            guess = None
+            if previous is not None and previous[1].deformation is not None and previous[0] != 0.0:
+                guess = previous[1].deformation * (value / previous[0])
+            effect, poses = _discrepancy(geometry, grid, base, machine, closure, guess)
+            previous = (value, poses)
+            out.append(ErrorEffect(name, value, unit, effect))
             if progress is not None:
                 progress()
     return out

@@ -11,9 +11,9 @@ import numpy as np
 from ...errors import OrthoglideError
 from ...machine.geometry import MAX_ERROR_ANGLE, Geometry, from_boundary
 from ...machine.machine import Machine
-from ...machine.postures import tcp_position
 from ...machine.pss import PSSModel
 from ...study.comparison import beyond_assumptions, six_parameter_agreement
+from ...study.full_model import full_model_poses
 from .. import markdown as md
 from .. import plots
 from ..section import ReportContext, Section, report_geometry
@@ -28,27 +28,44 @@ EFFECT_HEADER = (
     "magnitude",
     "max TCP difference [mm]",
     "platform orientation [mrad]",
-    "closure residual [mm]",
+    "rigid closure residual [mm]",
     "max reading change [mm]",
 )
 
 
-def _slice_map(geometry: Geometry, g: Geometry, xs: np.ndarray, z: float, machine: Machine) -> np.ndarray:
+#: What the full model is, per closure (the section's first paragraph).
+CLOSURE_TEXT = {
+    "elastic": "Full model: the unloaded elastostatic equilibrium (VJM model, `--closure elastic`). Where the rigid loops close "
+    "it is the rigid closure; where they cannot (axis and revolute tilts, unequal bars or short sides) the mechanism closes "
+    "by deforming, and the rigid closure residual column says by how much the rigid loops miss.",
+    "rigid": "Full model: the rigid closure (`--closure rigid`): where the loops cannot close, a least-squares compromise whose "
+    "answer depends on the solver's weights (see the elastostatic model for the physical one).",
+}
+
+#: Points per axis of the coarse grids on which the slice of the largest tilt effect is
+#: searched (the map itself is then computed on the full grid of that slice only).
+SEARCH_POINTS = 9
+
+
+def _slice_map(geometry: Geometry, g: Geometry, xs: np.ndarray, z: float, machine: Machine, closure: str = "rigid") -> np.ndarray:
     """|TCP full - TCP PSS| [mm] of ``g`` on the slice ``z``, commanded by ``geometry``'s nominal."""
     nominal = PSSModel.from_geometry(geometry.nominal())
     pss = PSSModel.from_geometry(geometry)
     machine.set_geometry(g)
-    solver = machine.solver
-    data = solver.omodel.model.createData()
     values = np.full((len(xs), len(xs)), np.nan)  # NaN: outside the actuator limits
     for i, y in enumerate(xs):
+        columns, rhos = [], []
         for j, x in enumerate(xs):
             try:
-                rho = nominal.inverse_kinematics(np.array([x, y, z]))
+                rhos.append(nominal.inverse_kinematics(np.array([x, y, z])))
             except OrthoglideError:
                 continue
-            q = solver.solve(rho).q
-            values[i, j] = np.linalg.norm(tcp_position(solver.omodel, data, q) - pss.direct_kinematics(rho)) * 1e3
+            columns.append(j)
+        if not columns:
+            continue
+        rhos_row = np.array(rhos)
+        poses = full_model_poses(machine, rhos_row, closure, along_line=True)  # a grid row: warm starts along it
+        values[i, columns] = np.linalg.norm(poses.tcp - pss.direct_kinematics(rhos_row), axis=1) * 1e3
     return values
 
 
@@ -57,17 +74,28 @@ def slice_candidates(geometry: Geometry) -> tuple[float, ...]:
     return (0.5 * geometry.rho_min, 0.0, geometry.rho_max)
 
 
-def workspace_maps(geometry: Geometry, points: int, machine: Machine | None = None) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+def workspace_maps(
+    geometry: Geometry, points: int, machine: Machine | None = None, closure: str = "rigid"
+) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     """The grid [mm] and the maps of :func:`workspace_slice_maps` (without the slice)."""
-    xs_mm, maps, _ = workspace_slice_maps(geometry, points, machine)
+    xs_mm, maps, _ = workspace_slice_maps(geometry, points, machine, closure)
     return xs_mm, maps
 
 
-def workspace_slice_maps(geometry: Geometry, points: int, machine: Machine | None = None) -> tuple[np.ndarray, dict[str, np.ndarray], str]:
+def _largest(values: np.ndarray) -> float:
+    return float(np.nanmax(values)) if np.any(~np.isnan(values)) else -1.0
+
+
+def workspace_slice_maps(
+    geometry: Geometry, points: int, machine: Machine | None = None, closure: str = "rigid"
+) -> tuple[np.ndarray, dict[str, np.ndarray], str]:
     """Full-vs-PSS TCP distance [mm] over the workspace slice where the tilt's effect is
     largest (of :func:`slice_candidates`), nominal commands.
 
+    The slice is chosen on coarse grids (:data:`SEARCH_POINTS` per axis, or ``points`` if
+    fewer); the maps are computed on the full grid of the chosen slice.
     ``machine`` is moved (in place) to each map's geometry; default: one built here.
+    ``closure``: the full model's closure (:data:`~orthoglide_pin.study.full_model.CLOSURES`).
 
     Returns:
         The grid (``points`` values per axis, TCP x and y) [mm]; per map title a
@@ -82,11 +110,15 @@ def workspace_slice_maps(geometry: Geometry, points: int, machine: Machine | Non
     tilted = geometry.with_parameter(MAP_TILT, current + step)
     tilted_title = f"with {MAP_TILT} {'+' if step > 0 else '-'} {MAP_TILT_DEG:g} deg"
     machine = machine or Machine(geometry)
-    candidates = {z: _slice_map(geometry, tilted, xs, z, machine) for z in slice_candidates(geometry)}
-    z = max(candidates, key=lambda level: np.nanmax(candidates[level]) if np.any(~np.isnan(candidates[level])) else -1.0)
+    coarse = np.linspace(geometry.rho_min, geometry.rho_max, min(points, SEARCH_POINTS))
+    candidates = {z: _slice_map(geometry, tilted, coarse, z, machine, closure) for z in slice_candidates(geometry)}
+    z = max(candidates, key=lambda level: _largest(candidates[level]))
     searched = ", ".join(f"{v * 1e3:g}" for v in candidates)
     where = f"z = {z * 1e3:g} mm, the largest effect of z = {searched} mm"
-    maps = {"six parameters of this geometry": _slice_map(geometry, geometry, xs, z, machine), tilted_title: candidates[z]}
+    if len(coarse) != points:
+        where += f" (searched on {len(coarse)} x {len(coarse)} grids)"
+    tilted_map = candidates[z] if len(coarse) == points else _slice_map(geometry, tilted, xs, z, machine, closure)
+    maps = {"six parameters of this geometry": _slice_map(geometry, geometry, xs, z, machine, closure), tilted_title: tilted_map}
     return xs * 1e3, maps, where
 
 
@@ -94,11 +126,13 @@ def section(context: ReportContext, settings: ReportSettings) -> Section:
     """Six-parameter agreement, error effects at 0.1 mm or 0.1 deg, workspace maps."""
     geometry = context.geometry
     machine = context.scratch_machine
-    six = six_parameter_agreement(geometry, samples=settings.samples, seed=settings.seed, grid=settings.grid, machine=machine)
-    effects = beyond_assumptions(geometry.nominal_with(drho=geometry.drho, dL=geometry.dL), grid=settings.grid, machine=machine)
+    closure = settings.closure
+    six = six_parameter_agreement(geometry, settings.samples, settings.seed, settings.grid, machine=machine, closure=closure)
+    base = geometry.nominal_with(drho=geometry.drho, dL=geometry.dL)
+    effects = beyond_assumptions(base, grid=settings.grid, machine=machine, closure=closure)
     s6 = {**six.to_mm(), "geometries": settings.samples + 1}
     effect_records = [e.to_mm() for e in effects]
-    xs_mm, maps, where = workspace_slice_maps(geometry, settings.workspace_grid, machine)
+    xs_mm, maps, where = workspace_slice_maps(geometry, settings.workspace_grid, machine, closure)
     figure = "workspace_difference.png"
     plots.workspace_difference(xs_mm, xs_mm, maps, context.folder / figure, slice_text=where)
     rows = [
@@ -114,10 +148,11 @@ def section(context: ReportContext, settings: ReportSettings) -> Section:
         if r["magnitude"] == 0.1
     ]
     text = md.join(
+        CLOSURE_TEXT[closure],
         f"Six parameters only ({s6['geometries']} geometries, {s6['postures']} postures, grid {settings.grid}^3 of the actuator box "
         f"plus the seven postures): the full model equals the PSS model to {s6['max_tcp_difference_mm']:.2g} mm (TCP), "
         f"{s6['max_orientation_error_mrad']:.2g} mrad (platform), {s6['max_reading_difference_mm']:.2g} mm (readings); "
-        f"largest closure residual {s6['max_closure_residual_mm']:.2g} mm."
+        f"largest rigid closure residual {s6['max_closure_residual_mm']:.2g} mm."
         + (
             f" {s6['unreachable_grid_points']} grid points of the actuator box have no assembly for these geometries "
             "and were left out (the reachable part of the box is compared)."
@@ -131,6 +166,7 @@ def section(context: ReportContext, settings: ReportSettings) -> Section:
         ),
     )
     data = {
+        "model_validation_closure": closure,
         "six_parameters": s6,
         "beyond_assumptions": effect_records,
         "workspace_difference_mm": {
