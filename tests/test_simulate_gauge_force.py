@@ -77,12 +77,12 @@ def test_bad_gauge_force_is_one_line(capsys, tmp_path, argv):
     assert not (tmp_path / "r.csv").exists()
 
 
-def test_calibrate_accepts_a_gauge_force_and_says_the_fit_does_not_model_it(capsys, tmp_path):
+def test_calibrate_accepts_a_gauge_force_and_says_the_rigid_fit_does_not_model_it(capsys, tmp_path):
     _, path = simulate(capsys, tmp_path, 1.0)
-    code = main(["calibrate", str(path), "--sigma", "0.001"])
+    code = main(["calibrate", str(path), "--sigma", "0.001", "--closure", "rigid"])
     out, err = capsys.readouterr()
     assert code == 0, err
-    assert "gauge force 1 N (its bias on the readings is not modelled by the fit)" in out
-    code = main(["calibrate", str(path), "--sigma", "0.001", "--json"])
+    assert "gauge force: its bias on the readings is not modelled by this fit" in out
+    code = main(["calibrate", str(path), "--sigma", "0.001", "--closure", "rigid", "--json"])
     data = json.loads(capsys.readouterr().out)
     assert data["measurement"]["gauge_force_n"] == 1.0

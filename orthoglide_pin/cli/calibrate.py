@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING
 
 from ..errors import OrthoglideError
 from .common import add_geometry, geometry_from_args, mm
+from .postures import CLOSURES
 
 if TYPE_CHECKING:
     import numpy as np
@@ -41,6 +42,13 @@ def add_parser(subparsers) -> None:
     parser.add_argument("--params", default="all", metavar="SET", help="all (default), rho, L, extended, or a comma list")
     parser.add_argument("--method", choices=("linear", "nonlinear"), default="nonlinear", help="default: nonlinear")
     parser.add_argument("--model", choices=("full", "pss"), default="full", help="model fitted by the nonlinear method (default: full)")
+    parser.add_argument(
+        "--closure",
+        choices=CLOSURES,
+        default=None,
+        help="closure of the full model: elastic (the elastostatic equilibria, a readings file's gauge force as loads; default) "
+        "or rigid (least squares where the loops cannot close; gauge force not modelled)",
+    )
     parser.add_argument(
         "--sigma",
         type=float,
@@ -104,6 +112,7 @@ def run(args: argparse.Namespace) -> int:
     measurement = resolve_measurement(recorded, args.gauge_model, bar_radius, args.gauge_fraction, source)
     if combine is None:
         labels = measurement.names(geometry)  # a protocol's readings (header), else the paper's twelve
+    closure = _closure(args, measurement)
     sigma_mm, sigma_from = _sigma(args.sigma, measurement)
     check_sigma_mm(sigma_mm, f"sigma ({sigma_from})")
     if args.method == "linear":
@@ -111,10 +120,18 @@ def run(args: argparse.Namespace) -> int:
             raise OrthoglideError("the linear method uses the midline reading Jacobian; fit bar_surface readings with --method nonlinear")
         measurement.check_geometry(geometry)
         machine = Machine(geometry)
-        sens = reading_sensitivity(machine)
         design = measurement.design(geometry)
-        predicted = machine.readings(design).readings
-        result = _identify(identify_linear, names, combine, observations, sens.jacobian(names, design), names, geometry, predicted, combine)
+        if closure == "elastic":
+            from ..study.elastic_sensitivity import elastic_reading_sensitivity
+
+            sens = elastic_reading_sensitivity(machine, measurement.gauge_force)
+            predicted = sens.readings(design)
+        else:
+            sens = reading_sensitivity(machine)
+            predicted = machine.readings(design).readings
+        result = _identify(
+            identify_linear, names, combine, observations, sens.jacobian(names, design), names, geometry, predicted, combine, design
+        )
     else:
         result = _identify(
             identify_nonlinear,
@@ -127,6 +144,7 @@ def run(args: argparse.Namespace) -> int:
             combine=combine,
             measurement=measurement,
             machine=Machine(geometry) if args.model == "full" else None,
+            closure=closure or "rigid",
         )
     S = np.eye(len(labels)) if combine is None else combine
     noise = S @ measurement.design(geometry).noise_covariance(sigma_mm) @ S.T  # mm^2
@@ -143,6 +161,8 @@ def run(args: argparse.Namespace) -> int:
         "start_geometry": start_label,
         "method": args.method,
         "model": model_label,
+        "closure": closure,
+        "gauge_force_modelled": closure == "elastic",
         "measurement": {**measurement.to_json(), "description": measurement.describe(), "from_header": recorded is not None},
         "parameter_units": {n: parameter_unit(n) for n in names},
         "parameters": corrections,
@@ -181,6 +201,18 @@ def run(args: argparse.Namespace) -> int:
         return 0
     _print(report, result, labels, unc)
     return 0
+
+
+def _closure(args: argparse.Namespace, measurement) -> str | None:
+    """The full model's closure: elastic by default, rigid for bar-surface gauges (the elastic
+    readings are midline ones); None for the PSS model, which has no closure."""
+    if args.method == "nonlinear" and args.model == "pss":
+        if args.closure is not None:
+            raise OrthoglideError(f"--closure {args.closure} applies to the full model; the PSS model (--model pss) has no closure")
+        return None
+    if args.closure is None and measurement.gauge_model != "midline":
+        return "rigid"
+    return args.closure or "elastic"
 
 
 def _sigma(flag: float | None, measurement) -> tuple[float, str]:
@@ -227,9 +259,17 @@ def _print(report: dict, result, labels, unc) -> None:
     names = list(report["parameters"])
     units = report["parameter_units"]
     measured = report["measurement"]
-    print(f"Identification from {report['source']} ({report['method']}, {report['model']} model)")
+    closure = f", {report['closure']} closure" if report["closure"] else ""
+    print(f"Identification from {report['source']} ({report['method']}, {report['model']} model{closure})")
     origin = "from the readings file's header" if measured["from_header"] else "assumed: the readings have no measurement header"
     print(f"measurement: {measured['description']} ({origin})")
+    if report["closure"] == "rigid" and measured["gauge_model"] != "midline":
+        print("closure: rigid (the elastic closure models midline gauges only)")
+    if measured["gauge_force_n"]:
+        if report["gauge_force_modelled"]:
+            print("gauge force: modelled (each gauge's force loads the elastostatic equilibrium of its reading)")
+        else:
+            print("gauge force: its bias on the readings is not modelled by this fit (use the elastic closure of the full model)")
     print(f"corrections are added to the start geometry ({report['start_geometry']}); calibrated value = start + correction")
     print(
         f"std for sigma = {report['sigma_mm']:g} mm per raw gauge reading ({report['sigma_from']}), "

@@ -1,11 +1,20 @@
-"""``orthoglide sensitivity``: reading Jacobian, identifiability and estimate std."""
+"""``orthoglide sensitivity``: reading Jacobian, identifiability and estimate std.
+
+``--closure elastic`` (the default): the Jacobian of the elastostatic model's readings, exact by
+the implicit function theorem through the KKT conditions
+(:mod:`orthoglide_pin.study.elastic_sensitivity`), optionally with the gauges' own force
+(``--gauge-force``). ``--closure rigid``: that of the rigid closure (least squares where the
+loops cannot close, :class:`~orthoglide_pin.study.sensitivity.ReadingSensitivity`).
+"""
 
 from __future__ import annotations
 
 import argparse
 import json
 
+from ..errors import OrthoglideError
 from .common import add_geometry, geometry_from_args, matrix_lines, wrapped
+from .postures import CLOSURES
 
 
 def add_parser(subparsers) -> None:
@@ -18,6 +27,19 @@ def add_parser(subparsers) -> None:
         "--protocol",
         metavar="FILE.yaml",
         help="the readings of this measurement protocol (orthoglide design) instead of the paper's twelve (default: the paper's)",
+    )
+    parser.add_argument(
+        "--closure",
+        choices=CLOSURES,
+        default="elastic",
+        help="elastic: the elastostatic model's readings (default); rigid: the rigid (least-squares) closure's",
+    )
+    parser.add_argument(
+        "--gauge-force",
+        type=float,
+        default=0.0,
+        metavar="N",
+        help="each gauge pushes on bar 1 of its leg with this force [N] (elastic closure, the paper's twelve readings; default 0)",
     )
     parser.add_argument("--json", action="store_true", help="print one JSON object (lengths in mm)")
     parser.set_defaults(handler=run)
@@ -42,7 +64,17 @@ def run(args: argparse.Namespace) -> int:
 
         design = load_protocol(args.protocol, geometry)[0].design
         labels = design.names
-    J_si = reading_sensitivity(Machine(geometry)).jacobian(names, design)
+    if args.gauge_force != 0.0 and args.closure != "elastic":
+        raise OrthoglideError("--gauge-force needs the elastic closure: the rigid closure does not deform under the gauges' force")
+    if args.gauge_force != 0.0 and design is not None:
+        raise OrthoglideError("--gauge-force is modelled for the paper's twelve readings only: drop --protocol")
+    machine = Machine(geometry)
+    if args.closure == "elastic":
+        from ..study.elastic_sensitivity import elastic_reading_sensitivity
+
+        J_si = elastic_reading_sensitivity(machine, args.gauge_force).jacobian(names, design)
+    else:
+        J_si = reading_sensitivity(machine).jacobian(names, design)
     J = scale_to_boundary_units(J_si, names)  # mm per mm or per deg
     info = analyse(J, names)
     analytic = None
@@ -61,6 +93,8 @@ def run(args: argparse.Namespace) -> int:
         "parameter_units": {n: parameter_unit(n) for n in names},
         "readings": list(labels),
         "protocol": args.protocol,
+        "closure": args.closure,
+        "gauge_force_n": args.gauge_force,
         "parameters": list(names),
         "jacobian_full": J.tolist(),
         "jacobian_analytic": None if analytic is None else analytic.tolist(),
@@ -81,7 +115,8 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(report, allow_nan=False))
         return 0
-    print(f"Reading Jacobian of the full model [mm per mm or per deg], {len(names)} parameter(s)")
+    force = f", gauge force {args.gauge_force:g} N" if args.gauge_force else ""
+    print(f"Reading Jacobian of the full model, {args.closure} closure{force} [mm per mm or per deg], {len(names)} parameter(s)")
     print("\n".join(matrix_lines("reading", labels, names, J, digits=5, unit="mm per mm or deg")))
     if analytic is not None:
         print(f"eq. (11) analytic Jacobian: largest difference from the full model {report['max_difference_full_vs_analytic']:.2e}")

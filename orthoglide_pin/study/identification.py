@@ -17,7 +17,7 @@ from typing import NamedTuple
 import numpy as np
 import scipy.optimize
 
-from ..errors import ActuatorRangeError, ClosureError, GeometryError, OrthoglideError, UnreachableError
+from ..errors import ActuatorRangeError, ClosureError, ElastostaticError, GeometryError, OrthoglideError, UnreachableError
 from ..machine.gauges import READINGS, ExperimentDesign, pss_readings, pss_readings_jacobian
 from ..machine.geometry import PROTOTYPE, SIX_PARAMETERS, Geometry
 from ..machine.machine import Machine
@@ -157,6 +157,7 @@ def identify_nonlinear(
     combine: np.ndarray | None = None,
     measurement: MeasurementModel | None = None,
     machine: Machine | None = None,
+    closure: str = "rigid",
 ) -> IdentificationResult:
     """Fit the full (or PSS) model's readings to ``readings`` with scipy's least_squares.
 
@@ -173,6 +174,10 @@ def identify_nonlinear(
         machine: For the full model: a machine to move (in place) through the fit's
             geometries instead of building a model per evaluation; it is left at the
             last geometry evaluated.
+        closure: For the full model: ``"rigid"`` (the rigid closure, least squares where the
+            loops cannot close; a gauge force is not modelled) or ``"elastic"`` (the
+            elastostatic equilibria, :mod:`~orthoglide_pin.study.elastic_sensitivity`, with the
+            measurement's gauge force as loads).
 
     Raises:
         MeasurementModelError: the PSS model asked to fit bar-surface gauges, or the
@@ -180,6 +185,7 @@ def identify_nonlinear(
     """
     names = resolve_parameters(names)
     start = start or PROTOTYPE
+    final = None  # the Jacobian reported at the estimate, if not the iterations' one
     measurement = measurement or MeasurementModel()
     measurement.check_geometry(start)
     S = _combination(combine, _count(measurement.design(start)))
@@ -193,9 +199,19 @@ def identify_nonlinear(
         columns = [SIX_PARAMETERS.index(n) for n in names]
         predict = lambda g: pss_readings(g, measurement.design(g))  # noqa: E731
         derivative = lambda g: pss_readings_jacobian(g, measurement.design(g))[:, columns]  # noqa: E731
-    elif model == "full":
+    elif model == "full" and closure == "elastic":
+        from . import elastic_sensitivity
+
+        predict = lambda g: elastic_sensitivity.measurement_readings(measurement, g, machine)  # noqa: E731
+        # The iterations' Jacobian leaves the gauge-force yields' geometric stiffness out (1e-7 m/m
+        # at 1 N); the reported one (for the covariance) is exact.
+        derivative = lambda g: elastic_sensitivity.measurement_jacobian(measurement, g, names, machine, exact_yields=False)  # noqa: E731
+        final = lambda g: elastic_sensitivity.measurement_jacobian(measurement, g, names, machine)  # noqa: E731
+    elif model == "full" and closure == "rigid":
         predict = lambda g: measurement.readings(g, machine)  # noqa: E731
         derivative = lambda g: measurement.jacobian(g, names, machine)  # noqa: E731
+    elif model == "full":
+        raise OrthoglideError(f"closure must be 'elastic' or 'rigid', got {closure!r}")
     else:
         raise OrthoglideError(f"model must be 'full' or 'pss', got {model!r}")
     require_identifiable(S @ derivative(start), names)
@@ -211,7 +227,7 @@ def identify_nonlinear(
         fit = scipy.optimize.least_squares(
             residual, np.zeros(len(names)), jac=jac, method="lm", xtol=tolerance, ftol=tolerance, gtol=tolerance
         )
-    except (GeometryError, ActuatorRangeError, UnreachableError, ClosureError) as exc:
+    except (GeometryError, ActuatorRangeError, UnreachableError, ClosureError, ElastostaticError) as exc:
         raise IdentificationError(
             f"the fit left the machines the model can describe ({exc}): the readings are far from what the start "
             f"geometry predicts (largest |reading - prediction| {np.max(np.abs(before)) * 1e3:.3g} mm); "
@@ -220,4 +236,5 @@ def identify_nonlinear(
     if not fit.success:
         raise OrthoglideError(f"nonlinear identification failed: {fit.message}")
     geometry = _with_parameters(start, names, fit.x)
-    return IdentificationResult(dict(zip(names, map(float, fit.x))), before, -fit.fun, geometry, int(fit.nfev), jac(fit.x))
+    jacobian = jac(fit.x) if final is None else S @ final(geometry)
+    return IdentificationResult(dict(zip(names, map(float, fit.x))), before, -fit.fun, geometry, int(fit.nfev), jacobian)

@@ -118,7 +118,7 @@ HEADER_KEYS: dict[str, tuple[str | None, Callable[[str, str], object], str]] = {
     "gauge_force_n": (
         "gauge_force",
         _newtons,
-        "force of each gauge's spring on the leg [N] (orthoglide simulate --gauge-force; the fit does not model its bias)",
+        "force of each gauge's spring on the leg [N] (orthoglide simulate --gauge-force; elastic fit: modelled; rigid: not)",
     ),
     "protocol": (
         "protocol",
@@ -146,8 +146,9 @@ class MeasurementModel:
         gauge_force: Force of each gauge's spring on its leg [N], pushing along the
             gauge's +axis. Simulated readings include the leg's elastostatic yield
             (:func:`orthoglide_pin.study.gauge_force.reading_bias`, the paper's twelve
-            midline readings at the leg's middle only); the fit (:meth:`readings`,
-            :meth:`jacobian`) stays rigid and does not model that bias.
+            midline readings at the leg's middle only); :meth:`readings` and
+            :meth:`jacobian` stay rigid and do not model that bias, the elastic ones
+            (:mod:`~orthoglide_pin.study.elastic_sensitivity`) load the equilibria with it.
     """
 
     gauge_model: str = "midline"
@@ -225,7 +226,7 @@ class MeasurementModel:
         if self.stroke_max is not None:
             text += f", Max/Min strokes {self.stroke_max * 1e3:+g}/{self.stroke_min * 1e3:+g} mm"
         if self.gauge_force != 0.0:
-            text += f", gauge force {self.gauge_force:g} N (its bias on the readings is not modelled by the fit)"
+            text += f", gauge force {self.gauge_force:g} N"
         return text
 
     def to_json(self) -> dict:
