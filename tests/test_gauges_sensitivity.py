@@ -192,7 +192,8 @@ def test_unknown_names_are_refused_with_the_known_ones():
     for name in ("xmin", "XMIN", "XMinimum"):  # no silent fallback to the Min posture
         with pytest.raises(ValueError, match=f"unknown posture '{name}'; known: Zero, XMax, XMin"):
             posture_angle(PROTOTYPE, name)
-    with pytest.raises(GeometryError, match=r"^unknown parameter\(s\) foo, bar; use all, rho, L, extended or names from: drho_x, "):
+    sets = r"all, six, rho, L, tilts, offsets, extended \(joined by \+ or ,\)"
+    with pytest.raises(GeometryError, match=rf"^unknown parameter\(s\) foo, bar; use {sets} or names from: drho_x, "):
         resolve_parameters("drho_x,foo,bar")
     with pytest.raises(GeometryError, match=r"^unknown parameter\(s\) \(none given\); "):
         resolve_parameters(" , ")

@@ -39,7 +39,9 @@ def add_parser(subparsers) -> None:
         "--paper-experiment", type=int, metavar="N", help="use the paper's experiment 1, 2 or 3 (this or READINGS.csv is required)"
     )
     add_geometry(parser)
-    parser.add_argument("--params", default="all", metavar="SET", help="all (default), rho, L, extended, or a comma list")
+    parser.add_argument(
+        "--params", default="all", metavar="SET", help="all (default, the six), rho, L, tilts, offsets, extended or names; joined by + or ,"
+    )
     parser.add_argument("--method", choices=("linear", "nonlinear"), default="nonlinear", help="default: nonlinear")
     parser.add_argument("--model", choices=("full", "pss"), default="full", help="model fitted by the nonlinear method (default: full)")
     parser.add_argument(

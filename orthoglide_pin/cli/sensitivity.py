@@ -21,7 +21,9 @@ def add_parser(subparsers) -> None:
     """Register the ``sensitivity`` subcommand."""
     parser = subparsers.add_parser("sensitivity", help="reading Jacobian, identifiability and estimate std")
     add_geometry(parser)
-    parser.add_argument("--params", default="all", metavar="SET", help="all (default), rho, L, extended, or a comma list")
+    parser.add_argument(
+        "--params", default="all", metavar="SET", help="all (default, the six), rho, L, tilts, offsets, extended or names; joined by + or ,"
+    )
     parser.add_argument("--sigma", type=float, default=0.01, metavar="MM", help="gauge noise std [mm] (default 0.01)")
     parser.add_argument(
         "--protocol",

@@ -44,8 +44,9 @@ from ..machine.pss import PSSModel
 from .covariance import check_sigma
 from .feasibility import GaugeLimits, nominal_displacements, reachable_postures
 from .identifiability import Identifiability, analyse, describe_direction, scale_to_boundary_units
+from .parameter_sets import resolve_parameters
 from .protocol import AXES, Protocol, ProtocolReading, reference_protocol
-from .sensitivity import ReadingSensitivity, resolve_parameters
+from .sensitivity import ReadingSensitivity
 
 #: Gauge positions along the leg offered to the design (fractions of B -> C at Zero).
 FRACTIONS = (0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9)
@@ -54,8 +55,6 @@ CANDIDATE_GRID = 9
 #: Actuator values per axis of the workspace grid of the ``tcp`` criterion.
 WORKSPACE_GRID = 5
 CRITERIA = ("params", "tcp", "d-optimal")
-TILTS = tuple(f"axis_tilt_{leg}_{c}" for leg in "xyz" for c in "ab")
-OFFSETS = tuple(f"axis_offset_{leg}_{c}" for leg in "xyz" for c in "ab")
 #: Relative smallest eigenvalue of J^T J below which a design counts as not identifying.
 SINGULAR = 1e-12
 #: A std above this (mm or deg) says a parameter is out of practical reach of the protocol.
@@ -68,14 +67,8 @@ class DesignError(OrthoglideError, ValueError):
 
 
 def expand_parameters(spec: str) -> tuple[str, ...]:
-    """Parameter names from ``+`` or ``,`` separated sets: ``six`` (or ``all``), ``rho``, ``L``,
-    ``tilts``, ``offsets``, ``extended`` or parameter names, e.g. ``six+tilts``."""
-    groups = {"six": SIX_PARAMETERS, "all": SIX_PARAMETERS, "tilts": TILTS, "offsets": OFFSETS}
-    names: list[str] = []
-    for token in (t.strip() for t in spec.replace("+", ",").split(",")):
-        if token:
-            names.extend(groups.get(token) or resolve_parameters(token))
-    return resolve_parameters(tuple(dict.fromkeys(names)) if names else spec)
+    """Parameter names of a ``--params`` specification (:mod:`.parameter_sets`), e.g. ``six+tilts``."""
+    return resolve_parameters(spec)
 
 
 class CandidateSet(NamedTuple):

@@ -35,15 +35,15 @@ import yaml
 
 from ..closedchain.implicit import frame_sensitivity
 from ..closedchain.urdf_update import UrdfKinematicsUpdate
-from ..errors import GeometryError
 from ..machine.closure import ClosureSolver
 from ..machine.gauges import READINGS, ExperimentDesign, observations_jacobian_from_midlines, paper_design, posture_tcp, reading_axes
-from ..machine.geometry import PARAMETERS, SIX_PARAMETERS, Geometry
+from ..machine.geometry import SIX_PARAMETERS, Geometry
 from ..machine.machine import Machine
 from ..machine.model import OrthoglideModel
 from ..machine.postures import posture_angle
 from ..machine.pss import PSSModel
 from ..machine.urdf import generate_sidecar, generate_urdf, virtual_joint_coefficients
+from .parameter_sets import resolve_parameters
 
 
 def analytic_jacobian(geometry: Geometry) -> np.ndarray:
@@ -70,33 +70,6 @@ def analytic_jacobian(geometry: Geometry) -> np.ndarray:
         out[k, 3 + measured] = -c
         out[k, 3 + leg] = -b
     return out
-
-
-def resolve_parameters(spec: str | list[str] | tuple[str, ...]) -> tuple[str, ...]:
-    """Parameter names from a set name or a comma list.
-
-    ``all`` (the six; the paper's set), ``rho`` (encoder offsets), ``L`` (leg lengths),
-    ``extended`` (the six and every error parameter), or names such as
-    ``drho_x,dL_y,axis_tilt_x_a``.
-    """
-    if isinstance(spec, (list, tuple)):
-        names = tuple(spec)
-    else:
-        sets = {
-            "all": SIX_PARAMETERS,
-            "rho": SIX_PARAMETERS[:3],
-            "L": SIX_PARAMETERS[3:],
-            "extended": tuple(PARAMETERS),
-        }
-        names = sets.get(spec) or tuple(n.strip() for n in spec.split(",") if n.strip())
-    unknown = [n for n in names if n not in PARAMETERS]
-    if unknown or not names:
-        raise GeometryError(
-            f"unknown parameter(s) {', '.join(unknown) or '(none given)'}; use all, rho, L, extended or names from: {', '.join(PARAMETERS)}"
-        )
-    if len(set(names)) != len(names):
-        raise GeometryError(f"parameter listed twice in {', '.join(names)}")
-    return names
 
 
 class ReadingSensitivity:
