@@ -177,3 +177,27 @@ def test_newton_with_the_exact_hessian_converges_quadratically():
     assert exact.iterations < springs.iterations
     r = model.solver.kkt_residual(np.asarray(exact.q), np.asarray(exact.multipliers), loads)
     assert np.max(np.abs(r)) < 1e-12
+
+
+@pytest.mark.parametrize("platform_on", ["x", "free"])
+def test_analytic_geometric_stiffness_equals_differences_of_pinocchio_first_derivatives(platform_on, rng):
+    # Away from any equilibrium (random configuration and multipliers), so that no term
+    # vanishes by accident; each load alone, then all together.
+    model = ElastostaticModel(TILTED, platform_on=platform_on)
+    solver = model.solver
+    q = np.asarray(model.solve(RHO).q) + rng.normal(0.0, 1e-2, model.model.nv)
+    lam = rng.normal(0.0, 30.0, solver.n_rows)
+    zero = np.zeros(solver.n_rows)
+    cases = [
+        (lam, make_loads()),
+        (zero, make_loads(tcp_wrench=WRENCH)),
+        (zero, make_loads(point_forces=[("y_bar1_mid", (1.0, 2.0, 3.0))])),
+        (zero, make_loads(gravity=(0.0, 0.0, -9.81))),
+        (lam, make_loads(tcp_wrench=WRENCH, gravity=(0.0, 0.0, -9.81), point_forces=[("z_bar2_mid", (-2.0, 0.5, 1.0))])),
+    ]
+    for multipliers, loads in cases:
+        analytic = solver.geometric_stiffness(q, multipliers, loads)
+        differences = solver.geometric_stiffness_by_differences(q, multipliers, loads)
+        assert np.max(np.abs(differences)) > 0.1  # N/m, N, N m/rad: every term is there
+        # measured 1.4e-11 to 2.2e-11 of the largest entry (the differences' own error)
+        assert np.max(np.abs(analytic - differences)) < 1e-9 * np.max(np.abs(differences))

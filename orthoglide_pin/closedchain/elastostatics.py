@@ -153,8 +153,28 @@ class ElastostaticSolver:
         self.free = np.asarray(chain.passive_v, dtype=int)
         self.n_free = self.free.size
         self.n_rows = self.loops.n_rows
+        self._rotation_v = np.array(
+            [j.idx_v for j in model.joints[1:] if j.shortname() in ("JointModelRX", "JointModelRY", "JointModelRZ")], dtype=int
+        )
+        self._pairs = [(c, c.createData()) for c in chain.constraints]
+        self._A = np.zeros((self.n_rows, model.nv))
+        self._vector_jacobians = model.nv == 1  # eigenpy returns a 6x1 matrix as a vector
+        self._ancestors, self._support = _tree_relations(model)
+        self._all_welds = all(type(cm).__name__ == "FrameAnchorConstraintModel" for cm, _ in self._pairs)
+        self._weld_masks = [_weld_mask(self._ancestors, self._support, cm) for cm, _ in self._pairs] if self._all_welds else []
+        self.set_springs(springs)
+
+    def set_springs(self, springs: Sequence[Spring]) -> None:
+        """Use these springs (e.g. new stiffness matrices after a geometry change).
+
+        Raises:
+            ElastostaticError: a stiffness matrix that is not finite, symmetric positive
+                definite and of its joints' size, or a spring on a held joint.
+        """
+        model = self.model
+        springs = tuple(springs)
         K = np.zeros((model.nv, model.nv))
-        for spring in self.springs:
+        for spring in springs:
             k = np.asarray(spring.stiffness, dtype=float)
             if k.shape != (spring.v.size, spring.v.size) or not np.all(np.isfinite(k)):
                 raise ElastostaticError(f"spring {spring.name}: stiffness must be a finite {spring.v.size}x{spring.v.size} matrix")
@@ -163,18 +183,24 @@ class ElastostaticSolver:
             if set(spring.v.tolist()) - set(self.free.tolist()):
                 raise ElastostaticError(f"spring {spring.name} uses a held (actuated) joint")
             K[np.ix_(spring.v, spring.v)] += k
+        self.springs = springs
         self.K = K
         self._K_free = K[np.ix_(self.free, self.free)]
-        self._rotation_v = np.array(
-            [j.idx_v for j in model.joints[1:] if j.shortname() in ("JointModelRX", "JointModelRY", "JointModelRZ")], dtype=int
-        )
-        self._spring_rotations = np.array(
-            sorted(set(self._rotation_v.tolist()) & set(np.flatnonzero(np.any(K, axis=0)).tolist())), dtype=int
-        )
+        sprung = np.any(K, axis=0)
+        self._spring_rotations = np.array(sorted(set(self._rotation_v.tolist()) & set(np.flatnonzero(sprung).tolist())), dtype=int)
         self._kkt = np.zeros((self.n_free + self.n_rows, self.n_free + self.n_rows))
         self._kkt[: self.n_free, : self.n_free] = self._K_free
-        self._pairs = [(c, c.createData()) for c in chain.constraints]
-        self._A = np.zeros((self.n_rows, model.nv))
+        # Newton's H = K step by the Schur complement on the sprung joints (K_ss is positive
+        # definite; the rigid passive joints have no stiffness): a KKT system of the loop
+        # rows and the rigid joints only.
+        self._sprung_in_free = np.flatnonzero(sprung[self.free])
+        self._rigid_in_free = np.flatnonzero(~sprung[self.free])
+        self._sprung_v = self.free[self._sprung_in_free]
+        self._rigid_v = self.free[self._rigid_in_free]
+        self._spring_compliance = np.linalg.inv(K[np.ix_(self._sprung_v, self._sprung_v)]) if self._sprung_v.size else np.zeros((0, 0))
+        n = self.n_rows + self._rigid_v.size
+        self._reduced = np.zeros((n, n))
+        self._reduced_rhs = np.empty(n)
 
     # ---- energy and loads ----------------------------------------------------
     def elastic_energy(self, q: np.ndarray) -> float:
@@ -214,9 +240,7 @@ class ElastostaticSolver:
         q = np.array(q0, dtype=float)
         if q.shape != (self.model.nq,) or not np.all(np.isfinite(q)):
             raise ElastostaticError(f"the initial configuration must be {self.model.nq} finite numbers")
-        free, nf = self.free, self.n_free
         loaded = not loads.is_zero
-        rhs = np.empty(nf + self.n_rows)
         lam = np.zeros(self.n_rows)
         previous = math.inf
         for iteration in range(self.max_iterations + 1):
@@ -224,21 +248,9 @@ class ElastostaticSolver:
             gradient = self.K @ q
             if loaded:
                 gradient -= self.load_torque(q, loads)
-            Af = A[:, free]
-            kkt = self._kkt
-            if exact_hessian:
-                kkt = kkt.copy()
-                kkt[:nf, :nf] += self.geometric_stiffness(q, lam, loads)[:, free]
-            kkt[:nf, nf:] = Af.T
-            kkt[nf:, :nf] = Af
-            rhs[:nf] = -gradient[free]
-            rhs[nf:] = -c
-            _, _, solution, info = _dgesv(kkt, rhs)
-            if info != 0 or not np.all(np.isfinite(solution)):
-                raise ElastostaticError("singular KKT system: a singular posture (the stiffness matrix loses rank)")
-            step, lam = solution[:nf], solution[nf:]
-            q[free] += step
-            largest = float(np.max(np.abs(step))) if nf else 0.0
+            step, lam = self._exact_step(q, c, A, gradient, lam, loads) if exact_hessian else self._spring_step(c, A, gradient)
+            q[self.free] += step
+            largest = float(np.max(np.abs(step))) if step.size else 0.0
             # Linear convergence (the neglected geometric stiffness): at the observed rate
             # the error left after this step is about step * rate / (1 - rate).
             # No rate before the second step: the first one alone settles nothing.
@@ -254,6 +266,51 @@ class ElastostaticSolver:
                 return self._equilibrium(q, lam, loads, iteration + 1)
         raise ElastostaticError(f"the elastostatic Newton iteration did not converge in {self.max_iterations} iterations")
 
+    def _spring_step(self, c: np.ndarray, A: np.ndarray, gradient: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Newton step with ``H = K`` (free-joint order) and the new multipliers.
+
+        With ``s`` the sprung joints, ``r`` the rigid passive ones and ``C = K_ss^-1``:
+        ``dq_s = -C (g_s + A_s^T lam)``, and ``lam, dq_r`` from
+        ``[[-A_s C A_s^T, A_r], [A_r^T, 0]] [lam; dq_r] = [-c + A_s C g_s; -g_r]``,
+        the KKT system of the loop rows and the rigid joints alone (48 unknowns for the
+        Orthoglide instead of 87).
+        """
+        nr = self.n_rows
+        sv, rv = self._sprung_v, self._rigid_v
+        As = A[:, sv]
+        CAt = self._spring_compliance @ As.T
+        Cg = self._spring_compliance @ gradient[sv]
+        reduced, rhs = self._reduced, self._reduced_rhs
+        reduced[:nr, :nr] = -(As @ CAt)
+        reduced[:nr, nr:] = A[:, rv]
+        reduced[nr:, :nr] = reduced[:nr, nr:].T
+        rhs[:nr] = As @ Cg - c
+        rhs[nr:] = -gradient[rv]
+        # a tree of springs alone (no loops, no rigid joints) has nothing left to solve
+        _, _, solution, info = _dgesv(reduced, rhs) if rhs.size else (None, None, rhs, 0)
+        if info != 0 or not np.all(np.isfinite(solution)):
+            raise ElastostaticError("singular KKT system: a singular posture (the stiffness matrix loses rank)")
+        lam = solution[:nr]
+        step = np.empty(self.n_free)
+        step[self._sprung_in_free] = -(Cg + CAt @ lam)
+        step[self._rigid_in_free] = solution[nr:]
+        return step, lam
+
+    def _exact_step(
+        self, q: np.ndarray, c: np.ndarray, A: np.ndarray, gradient: np.ndarray, lam: np.ndarray, loads: Loads
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Newton step with the exact Hessian at ``(q, lam)`` (free-joint order) and the new multipliers."""
+        free, nf = self.free, self.n_free
+        kkt = self._kkt.copy()
+        kkt[:nf, nf:] = A[:, free].T
+        kkt[nf:, :nf] = A[:, free]
+        kkt[:nf, :nf] += self.geometric_stiffness(q, lam, loads)[:, free]  # (overwrites A: _constraints' buffer)
+        rhs = np.concatenate([-gradient[free], -c])
+        _, _, solution, info = _dgesv(kkt, rhs)
+        if info != 0 or not np.all(np.isfinite(solution)):
+            raise ElastostaticError("singular KKT system: a singular posture (the stiffness matrix loses rank)")
+        return solution[:nf], solution[nf:]
+
     def _constraints(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Loop residuals (point offsets, ``log6`` of the welds) and Newton's constraint matrix.
 
@@ -266,14 +323,18 @@ class ElastostaticSolver:
         if self.n_rows == 0:  # a tree: nothing to close
             return np.zeros(0), self._A
         model, data = self.model, self.data
-        pin.forwardKinematics(model, data, q)
-        for cm, cd in self._pairs:
+        pin.computeJointJacobians(model, data, q)  # also the placements the constraints need
+        pairs = self._pairs
+        for cm, cd in pairs:
             cm.calc(model, data, cd)
-        c = np.concatenate([cd.constraint_position_error for _, cd in self._pairs])
-        pin.computeJointJacobians(model, data, q)
+        c = np.concatenate([cd.constraint_position_error for _, cd in pairs])
         A = self._A
-        for (cm, cd), rows in zip(self._pairs, self.loops.slices):
-            A[rows] = np.reshape(cm.jacobian(model, data, cd), (rows.stop - rows.start, model.nv))
+        if self._vector_jacobians:
+            for (cm, cd), rows in zip(pairs, self.loops.slices):
+                A[rows] = np.reshape(cm.jacobian(model, data, cd), (rows.stop - rows.start, model.nv))
+        else:
+            for (cm, cd), rows in zip(pairs, self.loops.slices):
+                A[rows] = cm.jacobian(model, data, cd)
         return c, A
 
     def _equilibrium(self, q: np.ndarray, lam: np.ndarray, loads: Loads, iterations: int) -> Equilibrium:
@@ -383,10 +444,72 @@ class ElastostaticSolver:
 
         The part of the Lagrangian's Hessian that the springs do not give: the curvature
         of the constraints weighted by the multipliers and that of the loads (gravity,
-        dead wrenches). Central differences (step :data:`HESSIAN_STEP`) of Pinocchio's
-        exact first derivatives ``A^T lam`` and ``tau_load``: a second derivative by
-        differences of an exact first one.
+        dead wrenches). Analytic where every loop is a weld (:func:`_weld_curvature`,
+        gravity by ``computeGeneralizedGravityDerivatives``); otherwise by
+        :meth:`geometric_stiffness_by_differences`.
         """
+        if not self._all_welds:
+            return self.geometric_stiffness_by_differences(q, lam, loads)
+        q = np.asarray(q, dtype=float)
+        lam = np.asarray(lam, dtype=float)
+        model, data = self.model, self.data
+        G = np.zeros((model.nv, model.nv))
+        if not np.any(lam) and loads.is_zero:
+            return G[self.free]
+        pin.computeJointJacobians(model, data, q)
+        S = np.array(data.J)  # world-frame motion axes of every joint (a copy: products with the view are 10x slower)
+        for (cm, _), rows, mask in zip(self._pairs, self.loops.slices, self._weld_masks):
+            placement = data.oMi[cm.joint1_id] * cm.joint1_placement
+            w = placement.act(pin.Force(lam[rows])).vector  # the multiplier as a world wrench
+            G += mask * _cross_form(S, w)
+        if loads.frames:
+            pin.updateFramePlacements(model, data)
+            for load in loads.frames:
+                G -= self._dead_wrench_curvature(S, load)
+        if np.any(loads.gravity):
+            G += self._gravity_curvature(q, loads.gravity)
+        return G[self.free]
+
+    def _gravity_curvature(self, q: np.ndarray, gravity: np.ndarray) -> np.ndarray:
+        """``d/dq g(q)`` (``g`` the generalized gravity) by central differences of Pinocchio's exact ``g``.
+
+        Not ``computeGeneralizedGravityDerivatives``: Pinocchio's derivative algorithms
+        assume that every subtree's velocity indices follow its root's, which a tree built
+        leg by leg with the platform added last does not satisfy (measured: 5 % wrong).
+        """
+        model, data = self.model, self.data
+        model.gravity.linear = np.asarray(gravity, dtype=float)
+        q = np.array(q, dtype=float)
+        out = np.empty((model.nv, model.nv))
+        h = HESSIAN_STEP
+        for j in range(model.nv):
+            x = q[j]
+            q[j] = x + h
+            plus = pin.computeGeneralizedGravity(model, data, q).copy()
+            q[j] = x - h
+            out[:, j] = (plus - pin.computeGeneralizedGravity(model, data, q)) / (2.0 * h)
+            q[j] = x
+        return out
+
+    def _dead_wrench_curvature(self, S: np.ndarray, load: FrameLoad) -> np.ndarray:
+        """``d/dq (J_f^T w)`` for a wrench ``w`` fixed in world axes at a frame's origin."""
+        model, data = self.model, self.data
+        fid = self.chain.frame_id(load.frame)
+        origin = data.oMf[fid].translation
+        f, m = np.asarray(load.wrench[:3], dtype=float), np.asarray(load.wrench[3:], dtype=float)
+        w = np.concatenate([f, m + np.cross(origin, f)])  # the same wrench about the world origin
+        support = self._support[model.frames[fid].parentJoint]
+        above = self._ancestors.T & support[:, None]  # [j, k]: j supports the frame, k strictly above j
+        # the columns of S: their change with the ancestors' motion; the moment about the
+        # world origin: its change as the point of application moves
+        point_velocity = S[:3] + np.cross(S[3:].T, origin).T
+        moving_moment = -(S[3:].T @ _skew(f) @ point_velocity) * (support[:, None] & support[None, :])
+        return above * _cross_form(S, w) + moving_moment
+
+    def geometric_stiffness_by_differences(self, q: np.ndarray, lam: np.ndarray, loads: Loads = NO_LOAD) -> np.ndarray:
+        """:meth:`geometric_stiffness` by central differences (step :data:`HESSIAN_STEP`) of
+        Pinocchio's exact first derivatives ``A^T lam`` and ``tau_load``: a second
+        derivative by differences of an exact first one (``2 nv`` constraint evaluations)."""
         q = np.array(q, dtype=float)
         lam = np.asarray(lam, dtype=float)
         out = np.empty((self.n_free, self.model.nv))
@@ -487,6 +610,67 @@ class ElastostaticSolver:
             world = np.concatenate([R @ local[:3], R @ local[3:]]) if local.size == 6 else R @ local
             out.append((loop.name, local, world))
         return out
+
+
+def _skew(v: np.ndarray) -> np.ndarray:
+    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+
+
+def _cross_basis() -> np.ndarray:
+    """``E[d]``: the 6x6 matrix ``Q`` of :func:`_cross_form` for the unit wrench along ``d``."""
+    E = np.zeros((6, 6, 6))
+    for d in range(3):
+        F = _skew(np.eye(3)[d])
+        E[d, :3, 3:] = -F
+        E[d, 3:, :3] = -F
+        E[3 + d, 3:, 3:] = -F
+    return E
+
+
+_CROSS_BASIS = _cross_basis().reshape(6, 36)
+
+
+def _cross_form(S: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """``B[j, k] = w . (S_k x S_j)`` (spatial motion cross product, world axes): ``(nv, nv)``.
+
+    With ``a = (v_a, w_a)``, ``b = (v_b, w_b)``, ``w = (f, tau)``:
+    ``w . (a x b) = a^T Q b``, ``Q = [[0, -[f]x], [-[f]x, -[tau]x]]``.
+    """
+    Q = (w @ _CROSS_BASIS).reshape(6, 6)
+    return S.T @ Q.T @ S
+
+
+def _tree_relations(model: pin.Model) -> tuple[np.ndarray, np.ndarray]:
+    """Tree relations at the velocity level.
+
+    Returns:
+        ``ancestors[k, j]``: the joint of velocity ``k`` is strictly above that of ``j``;
+        ``support[joint]``: the velocity indices of that joint and of its ancestors.
+    """
+    nv = model.nv
+    support = np.zeros((model.njoints, nv), dtype=bool)
+    for joint in range(1, model.njoints):
+        support[joint] = support[model.parents[joint]]
+        support[joint, model.joints[joint].idx_v : model.joints[joint].idx_v + model.joints[joint].nv] = True
+    ancestors = np.zeros((nv, nv), dtype=bool)
+    for joint in range(1, model.njoints):
+        jm = model.joints[joint]
+        above = support[model.parents[joint]]
+        ancestors[above, jm.idx_v : jm.idx_v + jm.nv] = True
+    return ancestors, support
+
+
+def _weld_mask(ancestors: np.ndarray, support: np.ndarray, cm) -> np.ndarray:
+    """Where ``d/dq (A^T lam)`` of a weld takes the cross form (see ``_cross_form``), with its sign.
+
+    ``A^T lam = (J_2 - J_1)^T w``, world Jacobians of the two bodies and ``w`` the
+    multiplier as a world wrench fixed in the first frame. Column ``j`` of a body's
+    Jacobian turns with the joints above ``j`` (``dS_j/dq_k = S_k x S_j``), and ``w``
+    moves with the first body (``dw/dq_k = S_k x* w``, ``S_j . (S_k x* w) = -w . (S_k x S_j)``).
+    """
+    s1, s2 = support[cm.joint1_id], support[cm.joint2_id]
+    above = ancestors.T  # above[j, k]: k strictly above j
+    return (s2[:, None] & above).astype(float) - (s1[:, None] & above) - (s2[:, None] & s1[None, :]) + (s1[:, None] & s1[None, :])
 
 
 def _columns(matrix: np.ndarray | None, rows: int, what: str) -> np.ndarray | None:

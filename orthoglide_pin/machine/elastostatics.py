@@ -280,11 +280,4 @@ def _write_springs(solver: ElastostaticSolver, springs: Sequence[Spring]) -> Non
         not np.array_equal(a.v, b.v) for a, b in zip(springs, solver.springs)
     ):
         raise ElastostaticError("new springs must act on the same joints as the old ones")
-    K = np.zeros_like(solver.K)
-    for spring in springs:
-        K[np.ix_(spring.v, spring.v)] += spring.stiffness
-    free = solver.free
-    solver.springs = tuple(springs)
-    solver.K = K
-    solver._K_free = K[np.ix_(free, free)]
-    solver._kkt[: solver.n_free, : solver.n_free] = solver._K_free
+    solver.set_springs(springs)
