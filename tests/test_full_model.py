@@ -14,7 +14,7 @@ from orthoglide_pin.machine.gauges import observations_from_midlines, posture_tc
 from orthoglide_pin.machine.geometry import PARAMETERS, from_boundary, parameter_unit
 from orthoglide_pin.machine.pss import PSSModel
 from orthoglide_pin.report.sections.validation import _slice_map
-from orthoglide_pin.study.comparison import beyond_assumptions, discrepancy, reachable_samples
+from orthoglide_pin.study.comparison import beyond_assumptions, cyclic_twins, discrepancy, reachable_samples
 from orthoglide_pin.study.full_model import full_model_observations, full_model_poses
 
 TOLERANCE_M = 1e-12  # 1e-9 mm
@@ -76,6 +76,27 @@ def test_beyond_assumptions_warm_starts_change_nothing():
         cold = discrepancy(geometry, 2, pss_geometry=PROTOTYPE, closure="elastic")  # no warm start
         for field in ("max_tcp_difference_m", "max_orientation_error_rad", "max_reading_difference_m", "max_closure_residual_m"):
             assert abs(getattr(effect.discrepancy, field) - getattr(cold, field)) < TOLERANCE_M, field
+
+
+def test_symmetric_twins_give_the_direct_figures():
+    """On a cyclically symmetric base, Y- and Z-leg errors take their X-leg twin's elastostatic
+    figures: the same as computing them, to 1e-9 mm; their rigid misfits are their own."""
+    names = ("axis_tilt_x_a", "axis_tilt_y_a", "axis_tilt_z_a", "bar_diff_x", "bar_diff_z")
+    assert cyclic_twins(PROTOTYPE, 2)["axis_tilt_z_a"] == "axis_tilt_x_a"
+    effects = beyond_assumptions(PROTOTYPE, parameters=names, magnitudes={"mm": (0.1,), "deg": (0.1,)}, grid=2, closure="elastic")
+    for effect in effects:
+        geometry = PROTOTYPE.with_parameter(effect.parameter, from_boundary(effect.parameter, 0.1))
+        direct = discrepancy(geometry, 2, pss_geometry=PROTOTYPE, closure="elastic")
+        for field in ("max_tcp_difference_m", "max_orientation_error_rad", "max_reading_difference_m", "max_closure_residual_m"):
+            assert abs(getattr(effect.discrepancy, field) - getattr(direct, field)) < TOLERANCE_M, (effect.parameter, field)
+        assert effect.discrepancy.postures == direct.postures
+    misfits = {e.parameter: e.discrepancy.max_closure_residual_m for e in effects}
+    assert abs(misfits["axis_tilt_y_a"] - misfits["axis_tilt_x_a"]) > 1e-6  # the rigid closure is not symmetric
+
+
+def test_no_twins_without_symmetry():
+    assert cyclic_twins(PROTOTYPE.with_parameter("drho_y", 1e-4), 2) == {}
+    assert cyclic_twins(PROTOTYPE.with_parameter("axis_tilt_z_b", 1e-4), 2) == {}
 
 
 def test_elastic_discrepancy_against_a_cold_solve_per_sample():

@@ -21,7 +21,7 @@ import numpy as np
 
 from ..errors import UnreachableError
 from ..machine.gauges import pss_readings
-from ..machine.geometry import ERROR_PARAMETERS, PROTOTYPE, Geometry, from_boundary, parameter_unit
+from ..machine.geometry import ERROR_PARAMETERS, PARAMETERS, PROTOTYPE, Geometry, from_boundary, parameter_unit
 from ..machine.machine import Machine
 from ..machine.postures import POSTURES, commanded_actuators
 from ..machine.pss import PSSModel
@@ -203,22 +203,68 @@ def beyond_assumptions(
     One machine (``machine``, or one built here) is moved through the geometries;
     ``closure`` as in :func:`discrepancy`. With the elastic closure, each magnitude's
     equilibria start from the previous magnitude's deformations scaled to the new
-    magnitude (the deformation is nearly proportional to a small error).
+    magnitude (the deformation is nearly proportional to a small error), and on a
+    cyclically symmetric ``base`` an error on the Y or Z leg takes the elastostatic
+    figures of its X-leg twin (:func:`cyclic_twins`) and solves only its rigid closure
+    residual.
     """
     magnitudes = magnitudes or DEFAULT_MAGNITUDES
     machine = machine or Machine(base)
+    twins = cyclic_twins(base, grid) if closure == "elastic" else {}
+    done: dict[tuple[str, float], Discrepancy] = {}
     out = []
     for name in parameters:
         unit = parameter_unit(name)
         previous: tuple[float, FullModelPoses] | None = None
         for value in magnitudes[unit]:
             geometry = base.with_parameter(name, base.parameter(name) + from_boundary(name, value))
+            twin = done.get((twins.get(name, ""), value))
+            if twin is not None:
+                done[(name, value)] = effect = _with_rigid_misfit(twin, geometry, grid, machine)
+                out.append(ErrorEffect(name, value, unit, effect))
+                if progress is not None:
+                    progress()
+                continue
             guess = None
             if previous is not None and previous[1].deformation is not None and previous[0] != 0.0:
                 guess = previous[1].deformation * (value / previous[0])
             effect, poses = _discrepancy(geometry, grid, base, machine, closure, guess)
+            done[(name, value)] = effect
             previous = (value, poses)
             out.append(ErrorEffect(name, value, unit, effect))
             if progress is not None:
                 progress()
     return out
+
+
+def cyclic_twins(geometry: Geometry, grid: int) -> dict[str, str]:
+    """For a cyclically symmetric geometry: each Y- and Z-leg parameter's X-leg twin; else ``{}``.
+
+    Symmetric means every parameter has the same value on the three legs (the stiffness
+    model is the same for every leg) and the workspace samples of ``grid`` map onto
+    themselves under the cyclic permutation of the axes. Then an error on the Y or Z leg
+    gives the elastostatic model the discrepancy maxima of the same error on the X leg:
+    the mechanism is the same, turned about the (1, 1, 1) axis (``tests/test_elastostatics.py``
+    checks the equilibria's symmetry). The rigid least-squares closure hangs the platform
+    on the X leg and has no such symmetry.
+    """
+    legs: dict[tuple, dict[int, str]] = {}
+    for name, (field, leg, comp, _unit) in PARAMETERS.items():
+        legs.setdefault((field, comp), {})[leg] = name
+    for names in legs.values():
+        if len({geometry.parameter(names[leg]) for leg in range(3)}) != 1:
+            return {}
+    samples, _ = reachable_samples(geometry, grid)
+    turned = samples[:, [2, 0, 1]]
+    distance = np.min(np.linalg.norm(turned[:, None, :] - samples[None, :, :], axis=2), axis=1)
+    if np.max(distance) > 1e-12:
+        return {}
+    return {names[leg]: names[0] for names in legs.values() for leg in (1, 2)}
+
+
+def _with_rigid_misfit(twin: Discrepancy, geometry: Geometry, grid: int, machine: Machine) -> Discrepancy:
+    """``twin``'s elastostatic figures with ``geometry``'s own rigid closure residual (not symmetric)."""
+    machine.set_geometry(geometry)
+    samples, unreachable = reachable_samples(geometry, grid)
+    residual = max(machine.solver.solve(rho).residual_m for rho in samples)
+    return twin._replace(max_closure_residual_m=residual, postures=len(samples), unreachable=unreachable)

@@ -24,7 +24,7 @@ from typing import NamedTuple
 import numpy as np
 import pinocchio as pin
 
-from ..errors import OrthoglideError
+from ..errors import ElastostaticError, OrthoglideError
 from ..machine.gauges import ExperimentDesign, observations_from_midlines, posture_tcp
 from ..machine.machine import Machine
 from ..machine.pss import PSSModel
@@ -98,6 +98,7 @@ def full_model_poses(
     elastic = closure == "elastic"
     model_e = machine.elastostatics if elastic else None
     deformation = np.zeros((n, model_e.model.nq)) if model_e is not None else None
+    tcp_e = model_e.frame_id("tcp") if model_e is not None else 0
     solves = 0
     for k, rho in enumerate(rhos):
         rigid = solver.solve(rho)
@@ -107,7 +108,7 @@ def full_model_poses(
             placement = pin.updateFramePlacement(model, data, tcp_id)
             tcp[k], angle[k] = placement.translation, np.linalg.norm(pin.log3(placement.rotation))
             continue
-        guess = initial_guess(model_e.vjm, rho)
+        guess = initial_guess(model_e.vjm, rho)  # holds the actuators; deformations leave them at zero
         if deformations is not None:
             start = guess + deformations[k]
         elif along_line and k >= 2 and solves >= 2:
@@ -116,10 +117,16 @@ def full_model_poses(
             start = guess + deformation[k - 1]  # type: ignore[index]
         else:
             start = guess
-        result = model_e.solve(rho, q0=start)
+        # The equilibrium only (ElastostaticModel.solve also derives the internal forces).
+        try:
+            q = model_e.solver.solve(start).q
+        except ElastostaticError as exc:
+            raise ElastostaticError(f"rho = {np.round(rho * 1e3, 6).tolist()} mm: {exc}") from None
         solves += 1
-        deformation[k] = result.q - guess  # type: ignore[index]
-        tcp[k], angle[k] = result.tcp, np.linalg.norm(result.platform_rotation_rad)
+        deformation[k] = q - guess  # type: ignore[index]
+        pin.forwardKinematics(model_e.model, model_e.data, q)
+        placement = pin.updateFramePlacement(model_e.model, model_e.data, tcp_e)
+        tcp[k], angle[k] = placement.translation, np.linalg.norm(pin.log3(placement.rotation))
     return FullModelPoses(tcp, angle, residual, deformation, solves)
 
 
