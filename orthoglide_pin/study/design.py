@@ -323,12 +323,10 @@ def added_values(candidates: CandidateSet, rows: list[int], criterion: Criterion
     if eig[0] <= 1e3 * SINGULAR * max(eig[-1], 1e-300):
         return None
     H = np.linalg.inv(A)
-    gauges, member = np.unique(gr, return_inverse=True)
-    sums = np.zeros((len(gauges), J.shape[1]))
-    np.add.at(sums, member, Jr)
+    sums = np.zeros((int(g.max()) + 1, J.shape[1]))  # per gauge, the sum of its rows among ``rows`` (0: unused)
+    np.add.at(sums, gr, Jr)
     B = sums.T @ sums
-    slot = np.searchsorted(gauges, g).clip(max=len(gauges) - 1)
-    S = np.where((gauges[slot] == g)[:, None], sums[slot], 0.0)  # s of each candidate's gauge (0: a new gauge)
+    S = sums[g]  # s of each candidate's gauge (0 for a gauge the design does not use yet)
     HB = H @ B
     u = J @ H  # H c for every candidate (H is symmetric)
     d = 1.0 + np.einsum("mi,mi->m", J, u)
