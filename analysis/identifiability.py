@@ -27,9 +27,10 @@ import numpy as np
 from orthoglide_pin import PROTOTYPE, Geometry
 from orthoglide_pin.machine.gauges import ExperimentDesign, paper_design, relative_reading, stroke_design, two_gauge_design
 from orthoglide_pin.machine.geometry import SIX_PARAMETERS
+from orthoglide_pin.machine.machine import Machine
 from orthoglide_pin.study.covariance import least_squares_covariance
 from orthoglide_pin.study.identifiability import analyse, scale_to_boundary_units
-from orthoglide_pin.study.sensitivity import ReadingSensitivity
+from orthoglide_pin.study.sensitivity import ReadingSensitivity, reading_sensitivity
 
 TILTS = tuple(f"axis_tilt_{leg}_{c}" for leg in "xyz" for c in "ab")
 OFFSETS = tuple(f"axis_offset_{leg}_{c}" for leg in "xyz" for c in "ab")
@@ -70,13 +71,20 @@ def assess(sensitivity: ReadingSensitivity, design: ExperimentDesign, names: tup
     return out
 
 
-def greedy_d_optimal(geometry: Geometry, names: tuple[str, ...], budget: int, candidates_mm=(-100, -80, -60, -40, -20, 20, 40, 60)) -> dict:
+def greedy_d_optimal(
+    geometry: Geometry,
+    names: tuple[str, ...],
+    budget: int,
+    candidates_mm=(-100, -80, -60, -40, -20, 20, 40, 60),
+    sensitivity: ReadingSensitivity | None = None,
+) -> dict:
     """Choose ``budget`` (leg, stroke) postures greedily by the D-criterion.
 
     A chosen posture adds the two gauges of that leg, read against Zero. Starts empty;
     until the information matrix is regular, ``log det(I + J^T E^-1 J)`` is used instead.
+    ``sensitivity``: the reading sensitivity of ``geometry`` (default: that of a machine built here).
     """
-    sensitivity = ReadingSensitivity(geometry)
+    sensitivity = sensitivity or reading_sensitivity(Machine(geometry))
     candidates = [(leg, s * 1e-3) for leg in range(3) for s in candidates_mm]
 
     def design_of(chosen):
@@ -113,14 +121,18 @@ def greedy_d_optimal(geometry: Geometry, names: tuple[str, ...], budget: int, ca
 
 
 def run(sigma_mm: float = 0.01, budget: int = 9, geometry: Geometry = PROTOTYPE, quiet: bool = True) -> dict:
-    sensitivity = ReadingSensitivity(geometry)
+    sensitivity = reading_sensitivity(Machine(geometry))  # one machine, one sensitivity model
     table = []
     for design_name, design in designs(geometry).items():
         for set_name, names in PARAMETER_SETS.items():
             row = {"design": design_name, "set": set_name}
             row.update(assess(sensitivity, design, names, sigma_mm))
             table.append(row)
-    result = {"sigma_mm": sigma_mm, "table": table, "greedy": greedy_d_optimal(geometry, PARAMETER_SETS["six+tilts"], budget)}
+    result = {
+        "sigma_mm": sigma_mm,
+        "table": table,
+        "greedy": greedy_d_optimal(geometry, PARAMETER_SETS["six+tilts"], budget, sensitivity=sensitivity),
+    }
     if not quiet:
         print(f"{'design':36} {'set':18} {'obs':>4} {'rank':>5} {'cond':>10} {'max std':>10}  (sigma = {sigma_mm} mm)")
         for r in table:

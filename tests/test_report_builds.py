@@ -36,3 +36,13 @@ def builds(monkeypatch):
 def test_a_section_builds_one_model_per_machine(section, allowed, builds, tmp_path):
     section(ReportContext(PROTOTYPE, 0.01, tmp_path), QUICK)
     assert builds["models"] == allowed
+
+
+def test_analysis_scripts_build_one_model_per_machine(builds):
+    from analysis import identifiability, model_validation
+
+    model_validation.run(samples=1, grid=2)
+    assert builds["models"] == 2  # the machine and its reading sensitivity, whatever the geometries visited
+    builds["models"] = 0
+    identifiability.run(budget=2)
+    assert builds["models"] == 2
