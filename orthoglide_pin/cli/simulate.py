@@ -1,4 +1,9 @@
-"""``orthoglide simulate``: simulate the twelve gauge readings with the full model."""
+"""``orthoglide simulate``: simulate the twelve gauge readings with the full model.
+
+``--closure elastic`` (the default) closes the loops by the unloaded elastostatic
+equilibrium (:mod:`orthoglide_pin.machine.elastic_closure`); ``--closure rigid`` by the
+rigid (least-squares) closure. The readings file's header and the JSON record which.
+"""
 
 from __future__ import annotations
 
@@ -7,6 +12,7 @@ import json
 
 from ..errors import OrthoglideError
 from .common import add_geometry, geometry_from_args, mm
+from .postures import CLOSURES
 
 
 def add_parser(subparsers) -> None:
@@ -44,6 +50,12 @@ def add_parser(subparsers) -> None:
         help="each gauge pushes on bar 1 of its leg with this force [N] along its +axis; the leg's elastostatic "
         "yield biases the readings (paper's twelve midline readings only; default 0: weightless gauges)",
     )
+    parser.add_argument(
+        "--closure",
+        choices=CLOSURES,
+        default="elastic",
+        help="elastic: minimum-energy elastostatic closure, unloaded (default); rigid: rigid (least-squares) closure",
+    )
     parser.add_argument("--json", action="store_true", help="print one JSON object (lengths in mm)")
     parser.set_defaults(handler=run)
 
@@ -51,6 +63,8 @@ def add_parser(subparsers) -> None:
 def run(args: argparse.Namespace) -> int:
     import numpy as np
 
+    from ..machine.elastic_closure import closure_solver
+    from ..machine.gauges import bar_surface_readings, full_model_readings
     from ..machine.machine import Machine
     from ..study.covariance import check_sigma_mm, sample_reading_noise
     from ..study.measurement_model import MeasurementModel
@@ -78,21 +92,28 @@ def run(args: argparse.Namespace) -> int:
     )
     names = measurement.names(geometry)
     machine = Machine(geometry)
-    experiment = machine.readings(measurement.design(geometry))
-    readings = measurement.readings(geometry, machine) if measurement.gauge_model != "midline" else experiment.readings.copy()
+    solver = closure_solver(machine, args.closure)
+    experiment = full_model_readings(geometry, solver, measurement.design(geometry))
+    if measurement.gauge_model == "bar_surface":
+        readings = bar_surface_readings(geometry, measurement.bar_radius, solver)
+    else:
+        readings = experiment.readings.copy()
     if args.gauge_force != 0.0:
         from ..study.gauge_force import reading_bias
 
         readings = readings + reading_bias(geometry, args.gauge_force)
     if args.sigma is not None:
         readings += sample_reading_noise(np.random.default_rng(args.seed), args.sigma * 1e-3, 1, measurement.design(geometry))[0]
-    source = f"simulated by orthoglide simulate (full model; geometry: {args.geometry or 'built-in prototype'}; seed: {args.seed})"
-    write_readings(args.out, readings, force=args.force, header=measurement.header(geometry, source), names=names)
+    where = args.geometry or "built-in prototype"
+    source = f"simulated by orthoglide simulate (full model, {args.closure} closure; geometry: {where}; seed: {args.seed})"
+    header = {**measurement.header(geometry), "closure": args.closure, "source": " ".join(source.split())}
+    write_readings(args.out, readings, force=args.force, header=header, names=names)
     if args.json:
         print(
             json.dumps(
                 {
                     "units": "mm",
+                    "closure": args.closure,
                     "readings_mm": dict(zip(names, mm(readings))),
                     "sigma_mm": args.sigma,
                     "gauge_force_n": args.gauge_force,
@@ -103,12 +124,12 @@ def run(args: argparse.Namespace) -> int:
         )
         return 0
     what = "Twelve gauge readings" if protocol is None else f"{len(names)} gauge readings of {args.protocol}"
-    print(f"{what} (full model), written to {args.out}")
+    print(f"{what} (full model, {args.closure} closure), written to {args.out}")
     print(f"{'reading':12} {'value [mm]':>12}")
     for name, value in zip(names, mm(readings)):
         print(f"{name:12} {value:12.6f}")
     postures = len(measurement.design(geometry).postures)
     if args.gauge_force != 0.0:
         print(f"gauge force {args.gauge_force:g} N: readings include the legs' elastostatic yield (bar 1 touched)")
-    print(f"largest closure residual over the {postures} postures: {experiment.closure_residual_m * 1e3:.2e} mm")
+    print(f"largest {args.closure} closure residual over the {postures} postures: {experiment.closure_residual_m * 1e3:.2e} mm")
     return 0

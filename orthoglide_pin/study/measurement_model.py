@@ -89,6 +89,12 @@ def _gauge_model(key: str, text: str) -> str:
     return text
 
 
+def _closure(key: str, text: str) -> str:
+    if text not in ("elastic", "rigid"):
+        raise MeasurementModelError(f"header {key}: {text!r} is not a closure; known: elastic, rigid")
+    return text
+
+
 def _text(key: str, text: str) -> str:
     return text
 
@@ -125,6 +131,7 @@ HEADER_KEYS: dict[str, tuple[str | None, Callable[[str, str], object], str]] = {
         _protocol,
         "the readings' protocol: JSON list of {name, leg, fraction, direction, tcp_mm} (orthoglide design)",
     ),
+    "closure": (None, _closure, "elastic or rigid: the full model's closure that simulated the readings (orthoglide simulate)"),
     "source": (None, _text, "free text: where the readings come from"),
     "note": (None, _text, "free text"),
 }
@@ -340,11 +347,12 @@ def model_from_header(entries: Mapping[str, str], source: str = "readings") -> M
     fields = {}
     for key, text in entries.items():
         field, parse, _ = HEADER_KEYS[key]
+        try:
+            value = parse(key, text)  # checked even when it is not a field (closure)
+        except MeasurementModelError as exc:
+            raise MeasurementModelError(f"{source}: {exc}") from None
         if field is not None:
-            try:
-                fields[field] = parse(key, text)
-            except MeasurementModelError as exc:
-                raise MeasurementModelError(f"{source}: {exc}") from None
+            fields[field] = value
     if not fields:
         return None
     if ("stroke_max" in fields) != ("stroke_min" in fields):
