@@ -55,7 +55,8 @@ def test_help_imports_nothing_heavy():
         (("postures",), {"numpy", "pinocchio", "scipy"}),  # the elastostatic closure's LAPACK solve
         (("postures", "--closure", "rigid"), {"numpy", "pinocchio"}),
         (("sensitivity", "--params", "rho"), {"numpy", "pinocchio", "scipy"}),
-        (("simulate", "--out", "{tmp}/readings.csv"), {"numpy", "pinocchio"}),
+        (("simulate", "--out", "{tmp}/readings.csv"), {"numpy", "pinocchio", "scipy"}),  # elastic closure by default
+        (("simulate", "--closure", "rigid", "--out", "{tmp}/readings.csv"), {"numpy", "pinocchio"}),
     ],
 )
 def test_a_command_that_draws_nothing_imports_no_plotting_viewer_or_report(argv, allowed, tmp_path):

@@ -31,14 +31,14 @@ import numpy as np
 import pinocchio as pin
 
 from ..closedchain.closure import EXACT_TOLERANCE, ClosureResult, LoopClosureSolver
-from ..closedchain.elastostatics import NO_LOAD, Loads
 from ..errors import ActuatorRangeError, ClosureError, ElastostaticError, OrthoglideError
 from .closure import AssemblyModeError
-from .elastostatics import ElastostaticModel
 from .model import OrthoglideModel
 from .pss import PSSModel
 
-if TYPE_CHECKING:
+if TYPE_CHECKING:  # the elastostatic solver imports scipy: only when an elastic closure is built
+    from ..closedchain.elastostatics import Loads
+    from .elastostatics import ElastostaticModel
     from .machine import Machine
 
 #: The closures a command accepts (``--closure``); the first is the default.
@@ -50,7 +50,7 @@ class ElasticClosureSolver:
 
     Args:
         elastostatics: The elastostatic model of the geometry.
-        loads: Loads of every equilibrium (default: none, the unloaded closure).
+        loads: Loads of every equilibrium (default None: none, the unloaded closure).
 
     Attributes:
         omodel: The VJM chain as an :class:`OrthoglideModel` (frames as in the rigid model).
@@ -61,9 +61,11 @@ class ElasticClosureSolver:
             last solve (energy, internal forces), or None.
     """
 
-    def __init__(self, elastostatics: ElastostaticModel, loads: Loads = NO_LOAD) -> None:
+    def __init__(self, elastostatics: ElastostaticModel, loads: Loads | None = None) -> None:
+        from ..closedchain.elastostatics import NO_LOAD
+
         self.elastostatics = elastostatics
-        self.loads = loads
+        self.loads = NO_LOAD if loads is None else loads
         geometry = elastostatics.geometry
         self.omodel = OrthoglideModel.from_chain(elastostatics.vjm.chain, geometry)
         self.model = self.omodel.model
