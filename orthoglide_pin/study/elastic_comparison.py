@@ -2,7 +2,7 @@
 
 For each error parameter beyond the paper's assumptions (at 0.1 mm or 0.1 deg by
 default), the PSS model's TCP prediction is compared with the full model's TCP over the
-workspace samples of :mod:`orthoglide_pin.study.comparison`, twice: the rigid
+workspace samples of :mod:`orthoglide_pin.study.comparison` (where the legs assemble), twice: the rigid
 least-squares closure (today's full model) and the elastostatic equilibrium (the
 mechanism closes by deforming). The elastostatic figure is repeated for several
 stiffness-ratio variations (bars stiffer in bending or axially, actuators softer or
@@ -21,7 +21,7 @@ from ..machine.elastostatics import ElastostaticModel
 from ..machine.geometry import ERROR_PARAMETERS, PROTOTYPE, Geometry, from_boundary, parameter_unit
 from ..machine.pss import PSSModel
 from ..machine.vjm import SpringFactors
-from .comparison import discrepancy, workspace_samples
+from .comparison import discrepancy, reachable_samples
 
 #: Stiffness-ratio variations: name -> factors on the default springs.
 VARIATIONS: tuple[tuple[str, SpringFactors], ...] = (
@@ -100,7 +100,7 @@ def elastostatic_comparison(
         unit = parameter_unit(name)
         value = magnitudes[unit]
         geometry = base.with_parameter(name, base.parameter(name) + from_boundary(name, value))
-        samples = workspace_samples(geometry, grid)
+        samples, _ = reachable_samples(geometry, grid)  # the rigid figure's samples: where the legs assemble
         predicted = pss.direct_kinematics(samples)
         rigid = discrepancy(geometry, grid, pss_geometry=base).max_tcp_difference_m
         elastic, angle, preload, energy = {}, 0.0, 0.0, 0.0
