@@ -11,7 +11,20 @@ The only module that imports meshcat. :func:`build_scene` draws on any
   one arrow per reading at its gauge, of length ``scale * d(reading)/d(parameter)``;
 * ``orthoglide/deformed`` and ``orthoglide/ghost``: for a chosen parameter, the mechanism
   with that parameter exaggerated (``K`` mm or ``K`` deg added) over a translucent ghost
-  of the given geometry.
+  of the given geometry;
+* with a load (a wrench at the TCP and/or gravity): ``orthoglide/mechanism`` is the
+  deflected mechanism, its deflections multiplied by ``K`` for display, over
+  ``orthoglide/ghost``, the unloaded one.
+
+The closure (``closure``): ``"elastic"`` (default) shows the elastostatic equilibrium of
+the VJM model (:mod:`orthoglide_pin.machine.elastic_closure`), ``"rigid"`` the rigid
+closure. The VJM model is drawn with the rigid model's visual geometry: every body of
+the rigid model is placed where the VJM joint of the same name puts it (the carriage on
+the actuator's spring joint), which is exact because each rigid body is one rigid piece
+of the VJM model, its springs lumped at the bars' platform-side ends
+(:func:`body_placements`). With ``K``, each visual object is drawn at its unloaded
+placement moved by ``K`` times its displacement: the origin shift times ``K``, the
+rotation angle times ``K`` (:func:`exaggerated`).
 """
 
 from __future__ import annotations
@@ -34,9 +47,10 @@ import numpy as np
 import pinocchio as pin
 from meshcat.animation import Animation
 from pinocchio.visualize import MeshcatVisualizer
+from pinocchio.visualize.meshcat_visualizer import applyScalingOnHomegeneousTransform
 
 from .errors import OrthoglideError
-from .machine.closure import ClosureSolver
+from .machine.elastic_closure import CLOSURES, ElasticClosureSolver, closure_solver
 from .machine.gauges import READINGS, reading_axes
 from .machine.geometry import PARAMETERS, PROTOTYPE, Geometry, from_boundary, parameter_unit
 from .machine.machine import Machine
@@ -50,6 +64,9 @@ ROOT = "orthoglide"
 GAUGE_STEM = 0.06  # [m] visual length of a gauge body
 ARROW_MAX = 0.08  # [m] the longest sensitivity arrow
 LEG_COLORS = {"x": 0xD93333, "y": 0x33B34D, "z": 0x3359D9}
+GHOST_COLOR = [0.7, 0.7, 0.75, 0.25]
+#: Exaggeration of the deflections under a load when none is given.
+DEFAULT_LOAD_EXAGGERATION = 1000.0
 
 
 class SceneInfo(NamedTuple):
@@ -61,7 +78,11 @@ class SceneInfo(NamedTuple):
         posture: The displayed posture (or ``"animation"``).
         arrow_scale: Arrow length per unit of reading sensitivity [m per (mm/unit)],
             None without a parameter.
-        arrow_caption: Human-readable statement of the scale, or None.
+        arrow_caption: Human-readable statement of the scale (or of the load and its
+            exaggeration), or None.
+        closure: The closure drawn (``"elastic"`` or ``"rigid"``).
+        tcp_deflection: Under a load: the TCP's computed deflection [m] (drawn ``K`` times), else None.
+        exaggeration: Under a load: ``K``, else None.
     """
 
     nodes: dict
@@ -69,6 +90,9 @@ class SceneInfo(NamedTuple):
     posture: str
     arrow_scale: float | None
     arrow_caption: str | None
+    closure: str = "elastic"
+    tcp_deflection: np.ndarray | None = None
+    exaggeration: float | None = None
 
 
 def _translation(p) -> np.ndarray:
@@ -115,14 +139,83 @@ class _Scene:
         self.put(f"{path}/head", mg.Cylinder(head, radiusTop=0.0, radiusBottom=0.004), material, _along(vector, tip, head))
 
 
-def _mechanism(vis: meshcat.Visualizer, machine: Machine, name: str, color=None) -> MeshcatVisualizer:
-    viz = MeshcatVisualizer(machine.model, None, machine.visual_model())
-    viz.initViewer(viewer=vis, open=False)
-    viz.loadViewerModel(rootNodeName=f"{ROOT}/{name}", visual_color=color)
-    return viz
+def _vjm_joint(rigid_joint: str) -> str:
+    """The VJM joint that carries the body of a rigid-model joint: the same name, but the
+    carriage rides on the actuator's spring joint."""
+    return f"{rigid_joint}_spring" if rigid_joint.endswith("_actuator") else rigid_joint
 
 
-def _animate(vis, viz: MeshcatVisualizer, solver: ClosureSolver, geometry: Geometry, frames_per_move: int) -> Animation:
+def body_placements(rigid: pin.Model, vjm: pin.Model, vjm_data: pin.Data, q: np.ndarray) -> list[pin.SE3]:
+    """World placement of each joint frame of the rigid model at a VJM configuration ``q``.
+
+    Raises:
+        OrthoglideError: a rigid joint without its VJM counterpart.
+    """
+    pin.forwardKinematics(vjm, vjm_data, np.asarray(q))
+    out = [pin.SE3.Identity()]
+    for j in range(1, rigid.njoints):
+        name = _vjm_joint(rigid.names[j])
+        if not vjm.existJointName(name):
+            raise OrthoglideError(f"the VJM model has no joint {name!r} to carry the rigid model's {rigid.names[j]!r}")
+        out.append(vjm_data.oMi[vjm.getJointId(name)].copy())
+    return out
+
+
+def exaggerated(before: pin.SE3, after: pin.SE3, k: float) -> pin.SE3:
+    """``before`` moved by ``k`` times its displacement to ``after``: the origin shift times
+    ``k``, the rotation vector (world axes) times ``k``."""
+    rotation = pin.exp3(k * pin.log3(after.rotation @ before.rotation.T)) @ before.rotation
+    return pin.SE3(rotation, before.translation + k * (after.translation - before.translation))
+
+
+class _Mechanism:
+    """A machine's visual geometry in meshcat, posed by a configuration of a closure's model.
+
+    With the rigid closure, ``q`` is a configuration of the rigid model; with the elastic
+    one, of the VJM model (see :func:`body_placements`). ``viewer`` is the meshcat node
+    drawn on (swapped for the frames of an animation).
+    """
+
+    def __init__(self, vis: meshcat.Visualizer, machine: Machine, name: str, solver, color=None) -> None:
+        self.viz = MeshcatVisualizer(machine.model, None, machine.visual_model())
+        self.viz.initViewer(viewer=vis, open=False)
+        self.viz.loadViewerModel(rootNodeName=f"{ROOT}/{name}", visual_color=color)
+        self.model, self.data = machine.model, machine.model.createData()
+        self.vjm = solver.model if isinstance(solver, ElasticClosureSolver) else None
+        self.vjm_data = None if self.vjm is None else self.vjm.createData()
+
+    @property
+    def viewer(self):
+        return self.viz.viewer
+
+    @viewer.setter
+    def viewer(self, value) -> None:
+        self.viz.viewer = value
+
+    def placements(self, q: np.ndarray) -> list[pin.SE3]:
+        """World placement of every visual object at ``q``."""
+        if self.vjm is None:
+            pin.forwardKinematics(self.model, self.data, np.asarray(q))
+            joints = list(self.data.oMi)
+        else:
+            joints = body_placements(self.model, self.vjm, self.vjm_data, q)
+        return [joints[g.parentJoint] * g.placement for g in self.viz.visual_model.geometryObjects]
+
+    def show(self, placements: list[pin.SE3]) -> dict:
+        """Draw every visual object at its placement; returns node path -> 4x4 transform."""
+        drawn = {}
+        for g, placement in zip(self.viz.visual_model.geometryObjects, placements):
+            name = self.viz.getViewerNodeName(g, pin.GeometryType.VISUAL)
+            T = applyScalingOnHomegeneousTransform(placement.homogeneous, g.meshScale)
+            self.viz.viewer[name].set_transform(T)
+            drawn[name] = T
+        return drawn
+
+    def display(self, q: np.ndarray) -> dict:
+        return self.show(self.placements(q))
+
+
+def _animate(vis, viz: _Mechanism, solver, geometry: Geometry, frames_per_move: int) -> Animation:
     """Bake the experiment's posture sequence into a meshcat animation."""
     anim = Animation(default_framerate=frames_per_move)
     frame, q = 0, None
@@ -143,16 +236,39 @@ def _animate(vis, viz: MeshcatVisualizer, solver: ClosureSolver, geometry: Geome
     return anim
 
 
-def check_scene_arguments(geometry: Geometry, posture: str | None, animate: bool, parameter: str | None, exaggerate: float) -> None:
+def check_scene_arguments(
+    geometry: Geometry,
+    posture: str | None,
+    animate: bool,
+    parameter: str | None,
+    exaggerate: float | None,
+    closure: str = "elastic",
+    wrench=None,
+    gravity: bool = False,
+) -> None:
     """Raise :class:`OrthoglideError` for arguments :func:`build_scene` would refuse."""
     if not animate and posture not in POSTURES:
         raise OrthoglideError(f"unknown posture {posture!r}; known: {', '.join(POSTURES)}")
     if parameter is not None and parameter not in PARAMETERS:
         raise OrthoglideError(f"unknown parameter {parameter!r}; known: {', '.join(PARAMETERS)}")
-    if not (math.isfinite(exaggerate) and exaggerate > 0):
+    if closure not in CLOSURES:
+        raise OrthoglideError(f"unknown closure {closure!r}; known: {', '.join(CLOSURES)}")
+    if exaggerate is not None and not (math.isfinite(exaggerate) and exaggerate > 0):
         raise OrthoglideError(f"the exaggeration K must be positive, got {exaggerate!r}")
+    if wrench is not None:
+        values = np.asarray(wrench, dtype=float).ravel()
+        if values.size != 6:
+            raise OrthoglideError(f"the wrench needs 6 components FX,FY,FZ,MX,MY,MZ [N, N m], got {values.size}")
+        if not np.all(np.isfinite(values)):
+            raise OrthoglideError(f"the wrench must be finite, got {values.tolist()}")
+    if wrench is not None or gravity:
+        if closure != "elastic":
+            raise OrthoglideError("a load (wrench, gravity) deflects the elastostatic model: use the elastic closure")
+        if parameter is not None or animate:
+            raise OrthoglideError("a load is drawn at one posture without a parameter: not with a parameter or the animation")
     if parameter is not None:  # the deformed geometry must be valid
-        geometry.with_parameter(parameter, geometry.parameter(parameter) + from_boundary(parameter, exaggerate))
+        k = 5.0 if exaggerate is None else exaggerate
+        geometry.with_parameter(parameter, geometry.parameter(parameter) + from_boundary(parameter, k))
 
 
 def build_scene(
@@ -161,9 +277,12 @@ def build_scene(
     posture: str | None = "XMax",
     animate: bool = False,
     parameter: str | None = None,
-    exaggerate: float = 5.0,
+    exaggerate: float | None = None,
     frames_per_move: int = 12,
     protocol=None,
+    closure: str = "elastic",
+    wrench=None,
+    gravity: bool = False,
 ) -> SceneInfo:
     """Draw the Orthoglide scene on ``vis`` (see the module docstring).
 
@@ -174,19 +293,27 @@ def build_scene(
         animate: Bake the experiment's posture sequence as an animation.
         parameter: A parameter name (``orthoglide_pin.machine.geometry.PARAMETERS``) to show
             the sensitivity of the readings to, and the deformed mechanism.
-        exaggerate: ``K``: the deformed mechanism adds ``K`` mm or ``K`` deg to the parameter.
+        exaggerate: ``K``: the deformed mechanism adds ``K`` mm or ``K`` deg to the parameter
+            (default 5); under a load, the deflections are drawn ``K`` times
+            (default :data:`DEFAULT_LOAD_EXAGGERATION`).
         frames_per_move: Animation frames between two postures.
         protocol: A measurement protocol (:class:`~orthoglide_pin.study.protocol.Protocol`):
             its gauges are drawn where it puts them (at their fraction of the leg at Zero)
             instead of the paper's six; not with ``parameter``.
+        closure: ``"elastic"`` (the elastostatic equilibrium, default) or ``"rigid"``.
+        wrench: A wrench at the TCP, world axes (FX, FY, FZ [N], MX, MY, MZ [N m]), or None.
+        gravity: Add gravity (9.80665 m/s^2 along -z).
 
     Raises:
-        OrthoglideError: unknown posture or parameter, ``K <= 0``, a deformation the
-            geometry refuses.
+        OrthoglideError: unknown posture, parameter or closure, ``K <= 0``, a deformation
+            the geometry refuses, a bad wrench, a load with the rigid closure.
     """
-    check_scene_arguments(geometry, posture, animate, parameter, exaggerate)
+    check_scene_arguments(geometry, posture, animate, parameter, exaggerate, closure, wrench, gravity)
     if protocol is not None and parameter is not None:
         raise OrthoglideError("the sensitivity arrows are drawn for the paper's twelve readings: not with a protocol")
+    loaded = wrench is not None or gravity
+    if exaggerate is None:
+        exaggerate = DEFAULT_LOAD_EXAGGERATION if loaded else 5.0
     scene = _Scene(vis)
     # Look at the workspace from the octant the three actuators come from.
     # (meshcat 0.3.2: the camera orbits the origin of /Cameras/default; its position is
@@ -197,26 +324,28 @@ def build_scene(
     vis["/Cameras/default/rotated/<object>"].set_property("position", [offset[0], offset[2], -offset[1]])
     vis["/Grid"].set_property("visible", False)
     machine = Machine(geometry)
-    omodel, solver = machine.omodel, machine.solver
+    solver = closure_solver(machine, closure)
+    omodel = solver.omodel
     data = omodel.model.createData()
     shown = "Zero" if animate else posture
-    q = solver.solve(commanded_actuators(geometry, shown)).q
+    rho_shown = commanded_actuators(geometry, shown)
+    q = solver.solve(rho_shown).q
 
     deformed_geometry = None
     if parameter is not None:
         value = geometry.parameter(parameter) + from_boundary(parameter, exaggerate)
         deformed_geometry = geometry.with_parameter(parameter, value)  # may raise GeometryError
 
-    if deformed_geometry is None:
-        viz = _mechanism(vis, machine, "mechanism")
-    else:
-        viz = _mechanism(vis, machine, "ghost", color=[0.7, 0.7, 0.75, 0.25])
-    viz.display(q)
+    ghosted = deformed_geometry is not None or loaded
+    viz = _Mechanism(vis, machine, "ghost" if ghosted else "mechanism", solver, color=GHOST_COLOR if ghosted else None)
+    ghost_placements = viz.placements(q)
+    viz.show(ghost_placements)
 
-    # Actuator axes (the actual ones: tilts and offsets included), and the TCP.
+    # Actuator axes (the actual ones: tilts and offsets included), from the rigid model.
+    rigid, rigid_data = machine.omodel, machine.model.createData()
     for leg in "xyz":
-        start = frame_position(omodel, data, np.zeros(omodel.model.nq), f"{leg}_B")
-        direction = data.oMi[omodel.model.getJointId(f"{leg}_actuator")].rotation[:, 0]
+        start = frame_position(rigid, rigid_data, np.zeros(rigid.model.nq), f"{leg}_B")
+        direction = rigid_data.oMi[rigid.model.getJointId(f"{leg}_actuator")].rotation[:, 0]
         scene.put(
             f"extras/axes/{leg}",
             mg.Cylinder(geometry.L + 0.25, 0.001),
@@ -224,6 +353,9 @@ def build_scene(
             _along(-direction, start + 0.15 * direction, geometry.L + 0.25),
         )
     tcp = frame_position(omodel, data, q, "tcp")
+    tcp_deflection = caption = None
+    if loaded:
+        tcp, tcp_deflection, caption = _deflected(vis, scene, machine, rho_shown, q, ghost_placements, wrench, gravity, exaggerate)
     scene.put("extras/tcp", mg.Sphere(0.006), mg.MeshLambertMaterial(color=0xFFD700), _translation(tcp))
 
     # Gauges: on the leg's midline at Zero (its middle, or the protocol's fraction), measuring across it.
@@ -249,16 +381,16 @@ def build_scene(
         scene.put(f"extras/gauges/{key}/stem", mg.Cylinder(GAUGE_STEM, 0.004), material, _along(e, touch, GAUGE_STEM))
         scene.put(f"extras/gauges/{key}/tip", mg.Sphere(0.003), mg.MeshLambertMaterial(color=0xFF8800), _translation(touch))
 
-    arrow_scale = caption = None
+    arrow_scale = None
     if parameter is not None:
         J = reading_sensitivity(machine).jacobian((parameter,))[:, 0] * (1e3 * from_boundary(parameter, 1.0))  # mm per unit
         unit = parameter_unit(parameter)
         largest = float(np.max(np.abs(J)))
         arrow_scale = ARROW_MAX / largest if largest > 0 else 0.0
         caption = (
-            f"arrows: reading change per {unit} of {parameter}; {arrow_scale * 1e3:.3g} mm of arrow per "
-            f"1 mm/{unit} (longest {largest:.3g} mm/{unit}); red = Max posture, blue = Min posture; "
-            f"deformed mechanism: {parameter} + {exaggerate:g} {unit}, over the translucent nominal"
+            f"arrows: reading change per {unit} of {parameter} (rigid closure's sensitivity); {arrow_scale * 1e3:.3g} mm of "
+            f"arrow per 1 mm/{unit} (longest {largest:.3g} mm/{unit}); red = Max posture, blue = Min posture; "
+            f"deformed mechanism ({closure} closure): {parameter} + {exaggerate:g} {unit}, over the translucent nominal"
         )
         for k, name in enumerate(READINGS):
             touch, e = gauges[name[:2]]
@@ -266,15 +398,60 @@ def build_scene(
             offset = 0.012 * (1 if name.endswith("+") else -1) * np.eye(3)[reading_axes(name)[0]]
             scene.arrow(f"extras/sensitivity/{name}", touch + offset, arrow_scale * J[k] * e, 0xCC2222 if name.endswith("+") else 0x2244CC)
         deformed = Machine(deformed_geometry)
-        viz_def = _mechanism(vis, deformed, "mechanism")
-        viz_def.display(deformed.solver.solve(commanded_actuators(deformed_geometry, shown)).q)
-        viz = viz_def
-        solver = deformed.solver
+        solver = closure_solver(deformed, closure)
+        viz = _Mechanism(vis, deformed, "mechanism", solver)
+        viz.display(solver.solve(commanded_actuators(deformed_geometry, shown)).q)
         geometry = deformed_geometry
 
     if animate:
         vis.set_animation(_animate(vis, viz, solver, geometry, frames_per_move), play=True, repetitions=0)
-    return SceneInfo(scene.nodes, tcp, "animation" if animate else shown, arrow_scale, caption)
+    return SceneInfo(
+        scene.nodes,
+        tcp,
+        "animation" if animate else shown,
+        arrow_scale,
+        caption,
+        closure,
+        tcp_deflection,
+        exaggerate if loaded else None,
+    )
+
+
+def _deflected(vis, scene: _Scene, machine: Machine, rho, q_unloaded, ghost_placements, wrench, gravity: bool, k: float):
+    """Draw the mechanism under the load, deflections times ``k``, over the unloaded ghost.
+
+    Returns the drawn TCP [m], the computed TCP deflection [m] and the caption.
+    """
+    from .machine.elastostatics import STANDARD_GRAVITY, make_loads
+
+    loads = make_loads(tcp_wrench=wrench, gravity=(0.0, 0.0, -STANDARD_GRAVITY) if gravity else None)
+    loaded_solver = ElasticClosureSolver(machine.elastostatics, loads)
+    q_loaded = loaded_solver.solve(rho).q
+    mechanism = _Mechanism(vis, machine, "mechanism", loaded_solver)
+    mechanism.show([exaggerated(a, b, k) for a, b in zip(ghost_placements, mechanism.placements(q_loaded))])
+    model, data, tcp_id = loaded_solver.model, loaded_solver.model.createData(), loaded_solver.omodel.frame_id("tcp")
+    placements = []
+    for configuration in (q_unloaded, q_loaded):
+        pin.forwardKinematics(model, data, np.asarray(configuration))
+        placements.append(pin.updateFramePlacement(model, data, tcp_id).copy())
+    before, after = placements
+    tcp, deflection = before.translation, after.translation - before.translation
+    rotation = pin.log3(after.rotation @ before.rotation.T)
+    material = mg.MeshLambertMaterial(color=0xB3B3BF, opacity=0.5, transparent=True)
+    scene.put("extras/tcp_unloaded", mg.Sphere(0.004), material, _translation(tcp))
+    load = []
+    if wrench is not None:
+        w = [float(v) for v in wrench]
+        load.append(f"wrench F = ({w[0]:g}, {w[1]:g}, {w[2]:g}) N, M = ({w[3]:g}, {w[4]:g}, {w[5]:g}) N m at the TCP")
+    if gravity:
+        load.append(f"gravity {STANDARD_GRAVITY:g} m/s^2 along -z")
+    caption = (
+        f"deflected mechanism (elastic closure) under {' and '.join(load)}, deflections x{k:g}, over the translucent "
+        f"unloaded mechanism; TCP deflection ({', '.join(f'{v * 1e3:.4g}' for v in deflection)}) mm, "
+        f"|d| = {float(np.linalg.norm(deflection)) * 1e3:.4g} mm; platform rotation "
+        f"{float(np.linalg.norm(rotation)) * 1e3:.4g} mrad"
+    )
+    return tcp + k * deflection, deflection, caption
 
 
 class MeshcatServer:
@@ -389,6 +566,7 @@ LEGEND = (
     ("#cc2222", "with --param: sensitivity arrow at the Max posture"),
     ("#2244cc", "with --param: sensitivity arrow at the Min posture"),
     ("#b3b3bf", "with --param: translucent ghost = the given geometry"),
+    ("#b3b3bf", "with --wrench/--gravity: translucent ghost = the unloaded mechanism (small sphere: its TCP)"),
 )
 
 

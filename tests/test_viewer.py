@@ -226,7 +226,7 @@ def test_live_view_serves_until_ctrl_c_then_shuts_the_server_down():
 
     with owned(start_view("--posture", "YMin")) as proc:
         text = read_until(proc.stdout, "Ctrl-C")  # the event: the URL is announced
-        assert re.search(r"meshcat scene at http://127\.0\.0\.1:\d+/static/ \(posture: YMin\)", text), text
+        assert re.search(r"meshcat scene at http://127\.0\.0\.1:\d+/static/ \(posture: YMin, elastic closure\)", text), text
         servers = [c for c in children(proc.pid) if "meshcat" in " ".join(c.cmdline())]
         assert servers, "no meshcat server is running while the scene is served"
         proc.send_signal(signal.SIGINT)

@@ -8,6 +8,7 @@ import os
 from ..errors import OrthoglideError
 from . import Terminated
 from .common import add_geometry, geometry_from_args
+from .postures import CLOSURES
 
 #: The posture names, for ``--help`` without importing the model (a test checks them
 #: against :data:`orthoglide_pin.machine.postures.POSTURES`).
@@ -24,7 +25,26 @@ def add_parser(subparsers) -> None:
     parser.add_argument(
         "--param", default=None, metavar="NAME", help="parameter whose sensitivity to show, e.g. drho_x or axis_tilt_x_a (default: none)"
     )
-    parser.add_argument("--exaggerate", type=float, default=5.0, metavar="K", help="deformed mechanism: K mm or K deg added (default 5)")
+    parser.add_argument(
+        "--exaggerate",
+        type=float,
+        default=None,
+        metavar="K",
+        help="with --param: K mm or K deg added to the parameter (default 5); with --wrench/--gravity: deflections drawn K times "
+        "(default 1000)",
+    )
+    parser.add_argument(
+        "--closure",
+        choices=CLOSURES,
+        default="elastic",
+        help="elastic: the elastostatic equilibrium (default); rigid: the rigid (least-squares) closure",
+    )
+    parser.add_argument(
+        "--wrench",
+        metavar="FX,FY,FZ,MX,MY,MZ",
+        help="wrench at the TCP, world axes [N, N m]: draw the deflected mechanism over the unloaded one (default: none)",
+    )
+    parser.add_argument("--gravity", action="store_true", help="load the mechanism with gravity, 9.80665 m/s^2 along -z")
     parser.add_argument(
         "--protocol",
         metavar="FILE.yaml",
@@ -39,7 +59,10 @@ def run(args: argparse.Namespace) -> int:
     import time
     from pathlib import Path
 
+    from .stiffness import _wrench as parse_wrench  # one parser of --wrench for the commands that take it
+
     geometry = geometry_from_args(args)
+    wrench = parse_wrench(args.wrench)
     target = Path(args.html) if args.html else None
     from ..files import check_file_target, write_text_atomically
 
@@ -51,7 +74,7 @@ def run(args: argparse.Namespace) -> int:
             raise OrthoglideError(f"cannot write {target}: folder {folder} is not writable")
     from ..viewer import MeshcatServer, build_scene, check_scene_arguments, static_page
 
-    check_scene_arguments(geometry, args.posture, args.animate, args.param, args.exaggerate)
+    check_scene_arguments(geometry, args.posture, args.animate, args.param, args.exaggerate, args.closure, wrench, args.gravity)
     protocol = None
     if args.protocol is not None:
         from ..study.protocol import load_protocol
@@ -68,19 +91,22 @@ def run(args: argparse.Namespace) -> int:
             parameter=args.param,
             exaggerate=args.exaggerate,
             protocol=protocol,
+            closure=args.closure,
+            wrench=wrench,
+            gravity=args.gravity,
         )
         if info.arrow_caption:
             print(info.arrow_caption)
         if target is not None:
             html = static_page(server.vis, info.arrow_caption)
             write_text_atomically(target, html, force=args.force)
-            print(f"wrote {target} ({len(html) / 1e6:.1f} MB, opens without a server)")
+            print(f"wrote {target} ({len(html) / 1e6:.1f} MB, {info.closure} closure, opens without a server)")
             return 0
 
         # main() turns SIGINT and SIGTERM into exceptions before the URL is announced, so
         # an early Ctrl-C also shuts the server down; here either is the normal stop.
         try:  # announced inside: a signal right after the announcement is a normal stop too
-            print(f"meshcat scene at {server.url} (posture: {info.posture}); Ctrl-C to stop", flush=True)
+            print(f"meshcat scene at {server.url} (posture: {info.posture}, {info.closure} closure); Ctrl-C to stop", flush=True)
             while True:
                 time.sleep(3600)
         except (KeyboardInterrupt, Terminated):
