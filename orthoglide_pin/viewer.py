@@ -49,7 +49,7 @@ from meshcat.animation import Animation
 from pinocchio.visualize import MeshcatVisualizer
 from pinocchio.visualize.meshcat_visualizer import applyScalingOnHomegeneousTransform
 
-from .errors import OrthoglideError
+from .errors import ClosureError, OrthoglideError
 from .machine.elastic_closure import CLOSURES, ElasticClosureSolver, closure_solver
 from .machine.gauges import READINGS, reading_axes
 from .machine.geometry import PARAMETERS, PROTOTYPE, Geometry, from_boundary, parameter_unit
@@ -390,7 +390,7 @@ def build_scene(
         caption = (
             f"arrows: reading change per {unit} of {parameter} (rigid closure's sensitivity); {arrow_scale * 1e3:.3g} mm of "
             f"arrow per 1 mm/{unit} (longest {largest:.3g} mm/{unit}); red = Max posture, blue = Min posture; "
-            f"deformed mechanism ({closure} closure): {parameter} + {exaggerate:g} {unit}, over the translucent nominal"
+            f"deformed mechanism ({{closure}}): {parameter} + {exaggerate:g} {unit}, over the translucent nominal"
         )
         for k, name in enumerate(READINGS):
             touch, e = gauges[name[:2]]
@@ -398,7 +398,8 @@ def build_scene(
             offset = 0.012 * (1 if name.endswith("+") else -1) * np.eye(3)[reading_axes(name)[0]]
             scene.arrow(f"extras/sensitivity/{name}", touch + offset, arrow_scale * J[k] * e, 0xCC2222 if name.endswith("+") else 0x2244CC)
         deformed = Machine(deformed_geometry)
-        solver = closure_solver(deformed, closure)
+        solver, drawn_closure = _deformed_solver(deformed, closure, EXPERIMENT_ORDER if animate else (shown,))
+        caption = caption.replace("{closure}", drawn_closure)
         viz = _Mechanism(vis, deformed, "mechanism", solver)
         viz.display(solver.solve(commanded_actuators(deformed_geometry, shown)).q)
         geometry = deformed_geometry
@@ -415,6 +416,24 @@ def build_scene(
         tcp_deflection,
         exaggerate if loaded else None,
     )
+
+
+def _deformed_solver(deformed: Machine, closure: str, postures) -> tuple:
+    """The closure of the exaggerated geometry, and how to name it.
+
+    An exaggerated over-constraining error (5 mm of unequal bars, 5 deg of tilt) may be
+    beyond what the elastostatic model assembles with small deflections; the rigid
+    closure then draws its shape, and the caption says so.
+    """
+    solver = closure_solver(deformed, closure)
+    try:
+        for name in dict.fromkeys(postures):
+            solver.solve(commanded_actuators(deformed.geometry, name))
+    except ClosureError:
+        if closure != "elastic":
+            raise
+        return deformed.solver, "rigid closure: the elastostatic model cannot assemble it with small deflections"
+    return solver, f"{closure} closure"
 
 
 def _deflected(vis, scene: _Scene, machine: Machine, rho, q_unloaded, ghost_placements, wrench, gravity: bool, k: float):

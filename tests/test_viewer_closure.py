@@ -162,3 +162,12 @@ def test_bad_loads_are_one_line(capsys, tmp_path, flags, message):
     assert code == 1 and out == ""
     assert len(err.strip().splitlines()) == 1 and message in err
     assert not page.exists()
+
+
+def test_an_exaggerated_error_beyond_small_deflections_is_drawn_rigid_and_said(server):
+    server.vis.delete()
+    info = viewer.build_scene(server.vis, PROTOTYPE, posture="XMax", parameter="bar_diff_x", exaggerate=5.0)
+    assert "deformed mechanism (rigid closure: the elastostatic model cannot assemble it" in info.arrow_caption
+    server.vis.delete()
+    info = viewer.build_scene(server.vis, PROTOTYPE, posture="XMax", parameter="bar_diff_x", exaggerate=0.5)
+    assert "deformed mechanism (elastic closure): bar_diff_x + 0.5 mm" in info.arrow_caption
