@@ -27,8 +27,9 @@ def test_elastic_by_default_rigid_on_request_and_the_tables_agree(capsys):
     at = {(r["parameter"], r["magnitude"]): r for r in elastic["beyond_assumptions"]}
     at_rigid = {(r["parameter"], r["magnitude"]): r for r in rigid["beyond_assumptions"]}
     for name in PARAMS.split(","):
-        assert at[(name, 0.1)]["closure_residual_mm"] < 1e-9  # closed by deforming
+        # the column says how far the rigid loops are from closing, whichever closure answers
         assert at_rigid[(name, 0.1)]["closure_residual_mm"] > 1e-3  # least squares
+        assert at[(name, 0.1)]["closure_residual_mm"] == pytest.approx(at_rigid[(name, 0.1)]["closure_residual_mm"], rel=1e-9)
     assert elastic["stiffness_variations"] == [label for label, _ in VARIATIONS]
     for row in elastic["rigid_vs_elastic"]:
         key = (row["parameter"], row["magnitude"])

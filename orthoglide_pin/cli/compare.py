@@ -94,6 +94,7 @@ def _print_beyond(report: dict) -> None:
     print(f"\nOne error parameter beyond the paper's assumptions, {report['closure']} closure (full model minus PSS prediction):")
     if skipped:
         print(f"  (up to {skipped} grid points without assembly left out per row)")
+    print("  (closure: how far the rigid loops are from closing; the elastic closure closes them by deforming)")
     print(f"{'parameter':22} {'magnitude':>12} {'TCP [mm]':>10} {'orient. [mrad]':>14} {'closure [mm]':>12} {'readings [mm]':>13}")
     for row in report["beyond_assumptions"]:
         print(
