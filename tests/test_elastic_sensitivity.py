@@ -49,6 +49,17 @@ def test_jacobian_is_the_derivative_of_full_elastic_solves(geometry):
     np.testing.assert_allclose(J, _finite_differences(geometry, names), rtol=0, atol=FD_TOLERANCE)
 
 
+def test_under_preload_the_springs_alone_are_not_the_derivative():
+    # The tilted axis preloads the springs (multipliers of tens of N): the geometric stiffness
+    # of that preload is part of the derivative, and the old H = K Jacobian misses it.
+    names = ("drho_x", "bar_diff_z", "short_side_diff_x")
+    sensitivity = ElasticReadingSensitivity(TILTED)
+    springs_only = sensitivity.jacobian(names, exact=False)
+    differences = _finite_differences(TILTED, names)
+    assert np.max(np.abs(springs_only - differences)) > 100 * FD_TOLERANCE  # 3.5e-6 measured
+    np.testing.assert_allclose(sensitivity.jacobian(names), differences, rtol=0, atol=FD_TOLERANCE)
+
+
 def test_agrees_with_the_rigid_sensitivity_where_the_rigid_loops_stay_closed():
     # At the prototype the loops close and stay closed under the six parameters, the
     # axis offsets and the in-plane axis tilts: there the elastic equilibrium is the rigid

@@ -256,7 +256,11 @@ class ElasticReadingSensitivity:
 
     # ---- Jacobian -----------------------------------------------------------------------
     def jacobian(
-        self, names: Sequence[str] | str = SIX_PARAMETERS, design: ExperimentDesign | None = None, exact_yields: bool = True
+        self,
+        names: Sequence[str] | str = SIX_PARAMETERS,
+        design: ExperimentDesign | None = None,
+        exact_yields: bool = True,
+        exact: bool = True,
     ) -> np.ndarray:
         """d(observations)/d(parameters), (observations x len(names)), SI (m/m, m/rad).
 
@@ -266,6 +270,8 @@ class ElasticReadingSensitivity:
             exact_yields: With a gauge force, the yields' part with the exact Hessian of the
                 Lagrangian (else ``H = K`` for the pressed equilibria: about 1e-7 m/m off at
                 1 N, measured, of a part of 3e-5 m/m; ten times faster, for a fit's iterations).
+            exact: False: ``H = K`` everywhere (the springs' stiffness alone, the old
+                approximation; for comparison only: 3.5e-6 m/m off on a 0.1 deg axis tilt).
         """
         names = resolve_parameters(names if isinstance(names, str) else tuple(names))
         design = design or paper_design(self.geometry)
@@ -274,8 +280,8 @@ class ElasticReadingSensitivity:
             for c in design.crossings:
                 frame = (self._contact_frame(c),)
                 cases += [(self._pressed_equilibrium(c), frame), (self._posture(c.tcp, nodes=True), frame)]
-        exact = [True] * len(design.postures) + [exact_yields] * (len(cases) - len(design.postures))
-        derivatives = self.frame_jacobians(cases, names, exact)
+        hessian = [exact] * len(design.postures) + [exact and exact_yields] * (len(cases) - len(design.postures))
+        derivatives = self.frame_jacobians(cases, names, hessian)
         mid: Midlines = {}
         for key, ends in zip(design.postures, derivatives):
             mid[key] = {i: (ends[2 * i][0], ends[2 * i][1], ends[2 * i + 1][0], ends[2 * i + 1][1]) for i in range(3)}
