@@ -151,9 +151,9 @@ class PSSModel:
             raise UnreachableError("a carriage coordinate rho_i + drho_i is zero: eq. (4) is singular there")
         A, B, C, disc = self._quadratic(a)
         if np.any(disc < 0.0):
-            bad = disc < 0.0
-            where = "" if rho.ndim == 1 else f" (posture {int(np.flatnonzero(bad)[0]) + 1} of {len(rho)}; {int(bad.sum())} unassembled)"
-            raise UnreachableError(f"actuator values with no assembly: {_first_bad(rho, bad)} mm{where}")
+            bad = disc < 0.0  # (one posture returned above: rho holds N postures here)
+            where = f"posture {int(np.flatnonzero(bad)[0]) + 1} of {len(rho)}; {int(bad.sum())} unassembled"
+            raise UnreachableError(f"actuator values with no assembly: {_first_bad(rho, bad)} mm ({where})")
         # Stable form of the (-B - sqrt(disc)) / 2A root: t = 2C / (-B + sqrt(disc)).
         sq = np.sqrt(disc)
         t = np.where(B < 0.0, 2.0 * C / (-B + sq), (-B - sq) / (2.0 * A))
