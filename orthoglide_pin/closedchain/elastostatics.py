@@ -46,6 +46,8 @@ from typing import NamedTuple
 import numpy as np
 import pinocchio as pin
 from scipy.linalg.lapack import dgesv as _dgesv
+from scipy.linalg.lapack import dgetrf as _dgetrf
+from scipy.linalg.lapack import dgetrs as _dgetrs
 
 from ..errors import ElastostaticError
 from .closure import LoopClosureSolver
@@ -61,6 +63,8 @@ MAX_SPRING_ROTATION = 0.05
 #: Step of the central differences of the exact first derivatives that give the
 #: geometric stiffness [m, rad].
 HESSIAN_STEP = 1e-5
+#: Newton's ``H = K`` steps refactor their matrix in the first iterations only (chord steps after).
+FROZEN_AFTER = 2
 
 
 class Spring(NamedTuple):
@@ -157,8 +161,10 @@ class ElastostaticSolver:
             [j.idx_v for j in model.joints[1:] if j.shortname() in ("JointModelRX", "JointModelRY", "JointModelRZ")], dtype=int
         )
         self._pairs = [(c, c.createData()) for c in chain.constraints]
-        self._A = np.zeros((self.n_rows, model.nv))
+        self._work = _Workspace()  # scratch arrays of the iterations, not state
+        self._work.A = np.zeros((self.n_rows, model.nv))
         self._vector_jacobians = model.nv == 1  # eigenpy returns a 6x1 matrix as a vector
+        self._cuts = [(loop.name, chain.frame_id(loop.frame2), rows) for loop, rows in zip(chain.loops, self.loops.slices)]
         self._ancestors, self._support = _tree_relations(model)
         self._all_welds = all(type(cm).__name__ == "FrameAnchorConstraintModel" for cm, _ in self._pairs)
         self._weld_masks = [_weld_mask(self._ancestors, self._support, cm) for cm, _ in self._pairs] if self._all_welds else []
@@ -199,8 +205,8 @@ class ElastostaticSolver:
         self._rigid_v = self.free[self._rigid_in_free]
         self._spring_compliance = np.linalg.inv(K[np.ix_(self._sprung_v, self._sprung_v)]) if self._sprung_v.size else np.zeros((0, 0))
         n = self.n_rows + self._rigid_v.size
-        self._reduced = np.zeros((n, n))
-        self._reduced_rhs = np.empty(n)
+        self._work.reduced = np.zeros((n, n))
+        self._work.reduced_rhs = np.empty(n)
 
     # ---- energy and loads ----------------------------------------------------
     def elastic_energy(self, q: np.ndarray) -> float:
@@ -248,53 +254,75 @@ class ElastostaticSolver:
             gradient = self.K @ q
             if loaded:
                 gradient -= self.load_torque(q, loads)
-            step, lam = self._exact_step(q, c, A, gradient, lam, loads) if exact_hessian else self._spring_step(c, A, gradient)
+            if exact_hessian:
+                step, lam = self._exact_step(q, c, A, gradient, lam, loads)
+            else:
+                step, lam = self._spring_step(c, A, gradient, lam, refactor=iteration < FROZEN_AFTER)
             q[self.free] += step
-            largest = float(np.max(np.abs(step))) if step.size else 0.0
+            largest = _largest(step)
             # Linear convergence (the neglected geometric stiffness): at the observed rate
             # the error left after this step is about step * rate / (1 - rate).
             # No rate before the second step: the first one alone settles nothing.
             rate = largest / previous if math.isfinite(previous) else 1.0
             previous = largest
             settled = rate < 0.5 and largest * rate / (1.0 - rate) < STEP_TOLERANCE
-            if self._spring_rotations.size and float(np.max(np.abs(q[self._spring_rotations]))) > MAX_SPRING_ROTATION:
+            if _largest(q[self._spring_rotations]) > MAX_SPRING_ROTATION:
                 raise ElastostaticError(
                     f"a spring rotates beyond {MAX_SPRING_ROTATION} rad: the load is too large for the small-deflection "
                     "model (or the mechanism buckles)"
                 )
-            if (settled or largest < STEP_TOLERANCE) and float(np.max(np.abs(c), initial=0.0)) < 1e3 * CLOSURE_TOLERANCE:
+            if (settled or largest < STEP_TOLERANCE) and _largest(c) < 1e3 * CLOSURE_TOLERANCE:
                 return self._equilibrium(q, lam, loads, iteration + 1)
         raise ElastostaticError(f"the elastostatic Newton iteration did not converge in {self.max_iterations} iterations")
 
-    def _spring_step(self, c: np.ndarray, A: np.ndarray, gradient: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _spring_step(
+        self, c: np.ndarray, A: np.ndarray, gradient: np.ndarray, lam: np.ndarray, refactor: bool
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Newton step with ``H = K`` (free-joint order) and the new multipliers.
 
-        With ``s`` the sprung joints, ``r`` the rigid passive ones and ``C = K_ss^-1``:
-        ``dq_s = -C (g_s + A_s^T lam)``, and ``lam, dq_r`` from
-        ``[[-A_s C A_s^T, A_r], [A_r^T, 0]] [lam; dq_r] = [-c + A_s C g_s; -g_r]``,
-        the KKT system of the loop rows and the rigid joints alone (48 unknowns for the
-        Orthoglide instead of 87).
+        With ``s`` the sprung joints, ``r`` the rigid passive ones, ``C = K_ss^-1`` and the
+        residual ``R = gradient + A^T lam`` (exact, at the current ``q``):
+        ``dq_s = -C (R_s + A_s^T dlam)``, and ``dlam, dq_r`` from
+        ``[[-A_s C A_s^T, A_r], [A_r^T, 0]] [dlam; dq_r] = [-c + A_s C R_s; -R_r]``: the
+        KKT system of the loop rows and the rigid joints alone (48 unknowns for the
+        Orthoglide instead of 87). Its factors are kept from the last ``refactor``
+        (a chord step: the matrix's ``A`` lags by the steps since, 1e-5 relative after
+        the first two, far below the 1e-2 of the geometric stiffness that ``H = K``
+        leaves out); the residuals are always exact, so the fixed point is too.
         """
         nr = self.n_rows
         sv, rv = self._sprung_v, self._rigid_v
-        As = A[:, sv]
-        CAt = self._spring_compliance @ As.T
-        Cg = self._spring_compliance @ gradient[sv]
-        reduced, rhs = self._reduced, self._reduced_rhs
-        reduced[:nr, :nr] = -(As @ CAt)
-        reduced[:nr, nr:] = A[:, rv]
-        reduced[nr:, :nr] = reduced[:nr, nr:].T
-        rhs[:nr] = As @ Cg - c
-        rhs[nr:] = -gradient[rv]
-        # a tree of springs alone (no loops, no rigid joints) has nothing left to solve
-        _, _, solution, info = _dgesv(reduced, rhs) if rhs.size else (None, None, rhs, 0)
+        if refactor:
+            As = A[:, sv]
+            CAt = self._spring_compliance @ As.T
+            reduced = self._work.reduced
+            reduced[:nr, :nr] = -(As @ CAt)
+            reduced[:nr, nr:] = A[:, rv]
+            reduced[nr:, :nr] = reduced[:nr, nr:].T
+            if reduced.size:
+                lu, pivots, info = _dgetrf(reduced)
+                if info != 0 or not np.all(np.isfinite(lu)):
+                    raise ElastostaticError("singular KKT system: a singular posture (the stiffness matrix loses rank)")
+                self._work.factors = (lu, pivots)
+            self._work.CAt = CAt
+        CAt = self._work.CAt
+        R = gradient[self.free] + A[:, self.free].T @ lam if nr else gradient[self.free]
+        Rs, Rr = R[self._sprung_in_free], R[self._rigid_in_free]
+        CR = self._spring_compliance @ Rs
+        rhs = self._work.reduced_rhs
+        rhs[:nr] = CAt.T @ Rs - c
+        rhs[nr:] = -Rr
+        if rhs.size:  # a tree of springs alone (no loops, no rigid joints) has nothing left to solve
+            solution, info = _dgetrs(*self._work.factors, rhs)
+        else:
+            solution, info = rhs, 0
         if info != 0 or not np.all(np.isfinite(solution)):
             raise ElastostaticError("singular KKT system: a singular posture (the stiffness matrix loses rank)")
-        lam = solution[:nr]
         step = np.empty(self.n_free)
-        step[self._sprung_in_free] = -(Cg + CAt @ lam)
+        dlam = solution[:nr]
+        step[self._sprung_in_free] = -(CR + CAt @ dlam)
         step[self._rigid_in_free] = solution[nr:]
-        return step, lam
+        return step, lam + dlam
 
     def _exact_step(
         self, q: np.ndarray, c: np.ndarray, A: np.ndarray, gradient: np.ndarray, lam: np.ndarray, loads: Loads
@@ -321,14 +349,14 @@ class ElastostaticSolver:
         slightly inexact.
         """
         if self.n_rows == 0:  # a tree: nothing to close
-            return np.zeros(0), self._A
+            return np.zeros(0), self._work.A
         model, data = self.model, self.data
         pin.computeJointJacobians(model, data, q)  # also the placements the constraints need
         pairs = self._pairs
         for cm, cd in pairs:
             cm.calc(model, data, cd)
         c = np.concatenate([cd.constraint_position_error for _, cd in pairs])
-        A = self._A
+        A = self._work.A
         if self._vector_jacobians:
             for (cm, cd), rows in zip(pairs, self.loops.slices):
                 A[rows] = np.reshape(cm.jacobian(model, data, cd), (rows.stop - rows.start, model.nv))
@@ -349,8 +377,8 @@ class ElastostaticSolver:
             q,
             lam,
             self.elastic_energy(q),
-            float(np.max(np.abs(c), initial=0.0)),
-            float(np.max(np.abs(stationarity), initial=0.0)),
+            _largest(c),
+            _largest(stationarity),
             iterations,
         )
 
@@ -602,14 +630,29 @@ class ElastostaticSolver:
             moment) at the second frame's origin, in its axes and in world axes [N, N m].
         """
         model, data = self.model, self.data
-        pin.framesForwardKinematics(model, data, equilibrium.q)
+        pin.forwardKinematics(model, data, equilibrium.q)
+        wrenches = -np.asarray(equilibrium.multipliers)
         out = []
-        for loop, rows in zip(self.chain.loops, self.loops.slices):
-            local = -np.asarray(equilibrium.multipliers[rows])
-            R = data.oMf[self.chain.frame_id(loop.frame2)].rotation
-            world = np.concatenate([R @ local[:3], R @ local[3:]]) if local.size == 6 else R @ local
-            out.append((loop.name, local, world))
+        for name, frame, rows in self._cuts:
+            local = wrenches[rows]
+            R = pin.updateFramePlacement(model, data, frame).rotation
+            out.append((name, local, (R @ local.reshape(-1, 3).T).T.ravel()))  # force (and moment) turned to world axes
         return out
+
+
+class _Workspace:
+    """Scratch arrays an iteration reuses (Jacobian buffer, reduced KKT matrix, its factors)."""
+
+    A: np.ndarray
+    reduced: np.ndarray
+    reduced_rhs: np.ndarray
+    factors: tuple
+    CAt: np.ndarray
+
+
+def _largest(x: np.ndarray) -> float:
+    """Largest absolute component (0 for an empty array); NaN propagates."""
+    return float(np.abs(x).max()) if x.size else 0.0
 
 
 def _skew(v: np.ndarray) -> np.ndarray:

@@ -26,7 +26,7 @@ import pinocchio as pin
 from ..closedchain.elastostatics import NO_LOAD, ElastostaticSolver, Equilibrium, FrameLoad, Loads, Spring
 from ..errors import ElastostaticError
 from .geometry import LEGS, Geometry
-from .vjm import UNIT_FACTORS, SpringFactors, VJMModel, build_vjm, initial_guess, update_vjm
+from .vjm import UNIT_FACTORS, SpringFactors, VJMModel, build_vjm, guess_indices, initial_guess, update_vjm
 
 #: Standard gravity [m/s^2]; the default direction is -z of the world frame.
 STANDARD_GRAVITY = 9.80665
@@ -156,6 +156,7 @@ class ElastostaticModel:
         self.data = self.model.createData()
         self._tcp = self.vjm.chain.frame_id("tcp")
         self._actuators = self.vjm.chain.actuated_q
+        self._guess_indices = guess_indices(self.vjm)  # the joints do not change with the geometry
 
     @property
     def factors(self) -> SpringFactors:
@@ -201,7 +202,7 @@ class ElastostaticModel:
         if rho.shape != (3,) or not np.all(np.isfinite(rho)):
             raise ElastostaticError(f"rho must be three finite actuator values, got {np.ravel(rho).tolist()}")
         if q0 is None:
-            q0 = initial_guess(self.vjm, rho)
+            q0 = initial_guess(self.vjm, rho, self._guess_indices)
         else:
             q0 = np.array(q0, dtype=float)
             q0[self._actuators] = rho - self.geometry.L

@@ -387,33 +387,33 @@ def _platform(model: pin.Model, g: Geometry, platform_on: str, side_joints: dict
         loops.append((f"{leg}_mount", f"platform_mount_{leg}"))
 
 
-def initial_guess(vjm: VJMModel, rho: np.ndarray) -> np.ndarray:
+_GUESS_JOINTS = ("actuator", "carriage_revolute", "pa1", "pa3", "pa2", "pa4", "platform_revolute")
+
+
+def guess_indices(vjm: VJMModel) -> tuple[np.ndarray, np.ndarray]:
+    """Velocity indices that :func:`initial_guess` sets: per leg (3 x 7, order of ``_GUESS_JOINTS``), and the free platform's (or empty)."""
+    legs = np.array([[vjm.v(f"{leg}_{joint}") for joint in _GUESS_JOINTS] for leg in LEGS], dtype=int)
+    platform = np.array([vjm.v(f"platform_t{axis}") for axis in "xyz"] if vjm.platform_on == "free" else [], dtype=int)
+    return legs, platform
+
+
+def initial_guess(vjm: VJMModel, rho: np.ndarray, indices: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
     """Configuration from the PSS solution (springs at zero), on the prototype's assembly mode.
 
     A leg's midline direction from B_i to C_i, in its leg frame, is
     ``Rz(theta) Ry(phi) (-x)``; the parallelogram then gives ``pa1 = pa3 = phi``,
-    ``pa2 = pa4 = -phi`` and the platform revolute ``-theta``.
+    ``pa2 = pa4 = -phi`` and the platform revolute ``-theta``. ``indices``: those of
+    :func:`guess_indices` (the same for every geometry of a model), to save looking them up.
     """
+    legs_v, platform_v = guess_indices(vjm) if indices is None else indices
     g = vjm.geometry
     p = PSSModel.from_geometry(g).direct_kinematics(np.asarray(rho, dtype=float), check_limits=False)
     q = np.zeros(vjm.chain.model.nq)
-    for i, leg in enumerate(LEGS):
+    for i in range(3):
         a = float(rho[i]) + g.drho[i]
         vx, va, vb = p[i] - a, p[(i + 1) % 3], p[(i + 2) % 3]
         phi = math.asin(max(-1.0, min(1.0, vb / math.sqrt(vx * vx + va * va + vb * vb))))
         theta = math.atan2(-va, -vx)
-        values = {
-            "actuator": float(rho[i]) - g.L,
-            "carriage_revolute": theta,
-            "pa1": phi,
-            "pa3": phi,
-            "pa2": -phi,
-            "pa4": -phi,
-            "platform_revolute": -theta,
-        }
-        for joint, value in values.items():
-            q[vjm.v(f"{leg}_{joint}")] = value
-    if vjm.platform_on == "free":
-        for axis, value in zip("xyz", p):
-            q[vjm.v(f"platform_t{axis}")] = value
+        q[legs_v[i]] = (float(rho[i]) - g.L, theta, phi, phi, -phi, -phi, -theta)  # order of _GUESS_JOINTS
+    q[platform_v] = p[: platform_v.size]
     return q
