@@ -92,8 +92,12 @@ def parse_urdf_joints(urdf_text: str) -> dict[str, UrdfJoint]:
 
 def rotation_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """The smallest rotation taking unit vector ``a`` to unit vector ``b``."""
-    v = np.cross(a, b)
-    c = float(np.dot(a, b))
+    if np.array_equal(a, b):
+        return np.eye(3)
+    ax, ay, az = a.tolist()
+    bx, by, bz = b.tolist()
+    v = np.array([ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx])
+    c = ax * bx + ay * by + az * bz
     if c < -1.0 + 1e-12:  # opposite: half a turn about any axis normal to a
         normal = np.cross(a, np.eye(3)[int(np.argmin(np.abs(a)))])
         normal /= np.linalg.norm(normal)

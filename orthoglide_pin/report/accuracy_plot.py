@@ -62,14 +62,17 @@ def accuracy_comparison(maps: dict[str, AccuracyMap], path: str | Path) -> Path:
     first = next(iter(maps.values()))
     levels = slice_levels(first)
     vmax = max(max(m.max for m in maps.values()) * 1e3, 1e-12)
-    fig, axes = plt.subplots(
-        len(maps), len(levels), figsize=(3.6 * len(levels) + 1.2, 3.3 * len(maps)), squeeze=False, layout="constrained"
-    )
+    width, height = 3.6 * len(levels) + 1.2, 3.3 * len(maps)
+    fig, axes = plt.subplots(len(maps), len(levels), figsize=(width, height), squeeze=False)
+    # A fixed layout (margins in inches): the constrained layout engine took most of the
+    # section's plotting time for these 15 panels.
+    fig.subplots_adjust(left=0.75 / width, right=1.0 - 1.3 / width, bottom=0.55 / height, top=1.0 - 0.8 / height, wspace=0.45, hspace=0.45)
     for row, (label, result) in zip(axes, maps.items()):
         for ax, level in zip(row, levels):
             mesh = _slice(ax, result, level, vmax)
             ax.set_title(f"{label}: z = {level * 1e3:g} mm", fontsize=8)
-    fig.colorbar(mesh, ax=axes.ravel().tolist(), label="|TCP error| [mm] (linear, from 0)")
+    colorbar_axes = fig.add_axes((1.0 - 0.95 / width, 0.1, 0.2 / width, 0.8))
+    fig.colorbar(mesh, cax=colorbar_axes, label="|TCP error| [mm] (linear, from 0)")
     fig.suptitle("TCP error of the true machine per controller model (blank: outside the workspace)", fontsize=10)
     path = Path(path)
     fig.savefig(path, dpi=90)
