@@ -26,7 +26,7 @@ import pinocchio as pin
 from ..closedchain.elastostatics import NO_LOAD, ElastostaticSolver, Equilibrium, FrameLoad, Loads, Spring
 from ..errors import ElastostaticError
 from .geometry import LEGS, Geometry
-from .vjm import UNIT_FACTORS, SpringFactors, VJMModel, build_vjm, guess_indices, initial_guess, update_vjm
+from .vjm import UNIT_FACTORS, SpringFactors, VJMModel, build_vjm, guess_indices, initial_guess, same_joints, update_vjm
 
 #: Standard gravity [m/s^2]; the default direction is -z of the world frame.
 STANDARD_GRAVITY = 9.80665
@@ -149,6 +149,11 @@ class ElastostaticModel:
         factors: SpringFactors = UNIT_FACTORS,
         bar_nodes: tuple[float, ...] = (),
     ) -> None:
+        self._build(geometry, platform_on, parallelogram_cut, factors, bar_nodes)
+
+    def _build(
+        self, geometry: Geometry, platform_on: str, parallelogram_cut: str, factors: SpringFactors, bar_nodes: tuple[float, ...]
+    ) -> None:
         self.geometry = geometry
         self.vjm: VJMModel = build_vjm(geometry, platform_on, parallelogram_cut, factors, bar_nodes)
         self.solver = ElastostaticSolver(self.vjm.chain, self.vjm.springs)
@@ -168,12 +173,18 @@ class ElastostaticModel:
 
         No model is built: :func:`~orthoglide_pin.machine.vjm.update_vjm` writes the
         placements, inertias, limits, anchors and springs into the existing Pinocchio
-        model and constraints, and the new stiffness matrices go into the solver.
+        model and constraints, and the new stiffness matrices go into the solver. Only
+        a change between rigid and compliant short sides, which adds or removes spring
+        joints, builds the model again.
 
         Raises:
             GeometryError: non-positive or non-finite factors (the model is unchanged).
         """
         if geometry == self.geometry and (factors is None or factors == self.vjm.factors):
+            return
+        if not same_joints(self.vjm, geometry):
+            v = self.vjm
+            self._build(geometry, v.platform_on, v.parallelogram_cut, v.factors if factors is None else factors, v.bar_nodes)
             return
         self.vjm = update_vjm(self.vjm, geometry, factors)
         self.geometry = geometry
@@ -225,7 +236,7 @@ class ElastostaticModel:
             wrench = spring.stiffness @ theta
             if spring.name.endswith("_actuator_spring"):
                 actuator_forces[LEGS.index(spring.name[0])] = -float(wrench[0])
-            else:
+            elif "_bar" in spring.name:
                 bar_forces[spring.name] = float(wrench[0])
         cuts = tuple(CutWrench(name, world[:3], world[3:]) for name, _, world in self.solver.cut_wrenches(eq))
         rotation = placement.rotation.copy()

@@ -7,8 +7,9 @@ prototype; ``docs/elastostatics.md`` gives the source or assumption behind each 
 
 Flexible members: the six parallelogram bars (two per leg) are beams of the
 given cross-section; each actuator (ball screw, nut, bearings, rail) is an axial spring.
-The short sides, carriages and platform are rigid (the only choice implemented: their
-compliance is much smaller than the bars' in the prototype, see the note).
+The short sides are rigid (the default: their compliance is much smaller than the bars'
+in the prototype, see the note) or beams of a given cross-section of the same material;
+the carriages and the platform are rigid.
 """
 
 from __future__ import annotations
@@ -42,7 +43,9 @@ class StiffnessModel:
         bar_section: Cross-section of every parallelogram bar (its y axis along the
             revolute axes of the parallelogram, z in the parallelogram's plane).
         actuator_stiffness_N_per_m: Axial stiffness of each actuator [N/m].
-        short_sides: ``"rigid"`` (the only model implemented).
+        short_sides: ``"rigid"``, or the cross-section of the short sides as beams of
+            the same material (its y axis along the parallelogram's revolute axes, z
+            in the parallelogram's plane, along the bars).
         carriages: ``"rigid"``.
         platform: ``"rigid"``.
     """
@@ -50,7 +53,7 @@ class StiffnessModel:
     material: Material = DEFAULT_MATERIAL
     bar_section: BarSection = DEFAULT_BAR_SECTION
     actuator_stiffness_N_per_m: float = DEFAULT_ACTUATOR_STIFFNESS
-    short_sides: str = RIGID
+    short_sides: str | BarSection = RIGID
     carriages: str = RIGID
     platform: str = RIGID
 
@@ -59,9 +62,16 @@ class StiffnessModel:
         if isinstance(k, bool) or not isinstance(k, (int, float)) or not math.isfinite(k) or k <= 0.0:
             raise GeometryError(f"actuator stiffness must be a positive finite number of N/m, got {k!r}")
         object.__setattr__(self, "actuator_stiffness_N_per_m", float(k))
-        for name in ("short_sides", "carriages", "platform"):
+        if not isinstance(self.short_sides, (CircularSection, RectangularSection)) and self.short_sides != RIGID:
+            raise GeometryError(f"stiffness: short_sides must be 'rigid' or a section (the short sides as beams), got {self.short_sides!r}")
+        for name in ("carriages", "platform"):
             if getattr(self, name) != RIGID:
                 raise GeometryError(f"stiffness: {name} must be 'rigid' (the only model implemented), got {getattr(self, name)!r}")
+
+    @property
+    def short_side_section(self) -> BarSection | None:
+        """Cross-section of the short sides as beams, or None when they are rigid."""
+        return None if self.short_sides == RIGID else self.short_sides  # type: ignore[return-value]
 
     def scaled(self, factor: float) -> StiffnessModel:
         """Every stiffness multiplied by ``factor`` (E, G and the actuators; density kept)."""
@@ -96,6 +106,8 @@ def stiffness_from_dict(data: Any, source: str = "stiffness") -> StiffnessModel:
                 # or {section: rectangle, width_mm: 10, height_mm: 20}
           actuator_stiffness_N_per_um: 50
           short_sides: rigid
+                # or a section, the short sides then being beams of the material:
+                # {section: rectangle, width_mm: 12, height_mm: 12} (or tube, solid)
           carriages: rigid
           platform: rigid
 
@@ -115,13 +127,15 @@ def stiffness_from_dict(data: Any, source: str = "stiffness") -> StiffnessModel:
         if "actuator_stiffness_N_per_um" in table:
             key = "actuator_stiffness_N_per_um"
             changes["actuator_stiffness_N_per_m"] = _positive(table[key], f"{where}.{key}") * 1e6
+        if isinstance(table.get("short_sides"), Mapping):
+            changes["short_sides"] = _section(table["short_sides"], f"{where}.short_sides")
         for name in ("short_sides", "carriages", "platform"):
-            if name in table:
+            if name in table and name not in changes:
                 changes[name] = table[name]
         return StiffnessModel(**changes)
     except GeometryError as exc:
         message = str(exc)
-        raise GeometryError(message if message.startswith(source) else f"{where}: {message}") from None
+        raise GeometryError(message if message.startswith(source) else f"{where}: {message.removeprefix('stiffness: ')}") from None
 
 
 def stiffness_to_dict(model: StiffnessModel) -> dict[str, Any]:
@@ -134,18 +148,21 @@ def stiffness_to_dict(model: StiffnessModel) -> dict[str, Any]:
             "density_kg_per_m3": _clean(m.density_kg_per_m3),
         }
     }
-    s = model.bar_section
+    out["bars"] = _section_to_dict(model.bar_section)
+    out["actuator_stiffness_N_per_um"] = _clean(model.actuator_stiffness_N_per_m / 1e6)
+    short = model.short_side_section
+    out.update(short_sides=RIGID if short is None else _section_to_dict(short), carriages=model.carriages, platform=model.platform)
+    return out
+
+
+def _section_to_dict(s: BarSection) -> dict[str, Any]:
     if isinstance(s, CircularSection):
         kind = "solid" if s.wall_thickness_m is None else "tube"
-        bars: dict[str, Any] = {"section": kind, "outer_diameter_mm": _clean(s.outer_diameter_m * 1e3)}
+        out: dict[str, Any] = {"section": kind, "outer_diameter_mm": _clean(s.outer_diameter_m * 1e3)}
         if s.wall_thickness_m is not None:
-            bars["wall_thickness_mm"] = _clean(s.wall_thickness_m * 1e3)
-    else:
-        bars = {"section": "rectangle", "width_mm": _clean(s.width_m * 1e3), "height_mm": _clean(s.height_m * 1e3)}
-    out["bars"] = bars
-    out["actuator_stiffness_N_per_um"] = _clean(model.actuator_stiffness_N_per_m / 1e6)
-    out.update(short_sides=model.short_sides, carriages=model.carriages, platform=model.platform)
-    return out
+            out["wall_thickness_mm"] = _clean(s.wall_thickness_m * 1e3)
+        return out
+    return {"section": "rectangle", "width_mm": _clean(s.width_m * 1e3), "height_mm": _clean(s.height_m * 1e3)}
 
 
 def _material(table: Mapping[str, Any], where: str) -> Material:

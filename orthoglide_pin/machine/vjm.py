@@ -41,7 +41,7 @@ import pinocchio as pin
 
 from ..closedchain.elastostatics import Spring
 from ..closedchain.loader import ClosedChain, closed_chain_from_model
-from ..closedchain.springs import add_six_dof_spring, cantilever_compliance, spring_velocity_indices
+from ..closedchain.springs import SPRING_JOINTS, add_six_dof_spring, cantilever_compliance, spring_velocity_indices
 from ..errors import GeometryError, OrthoglideError
 from .geometry import LEGS, Geometry
 from .placements import tree_placements
@@ -55,6 +55,11 @@ PLATFORM_CHOICES = ("x", "y", "z", "free")
 PARALLELOGRAM_CUTS = ("pa4", "pa2")
 
 _FLIP = rot_z(math.pi)  # spring frame of a bar: x from the carriage-side end to the platform-side end
+#: Axes of a short side's half-beam in its joint's frame: x along +z (key 1.0) or -z (-1.0), y kept.
+_ALONG_Z = {
+    1.0: np.array([[0.0, 0.0, -1.0], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0]]),
+    -1.0: np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]]),
+}
 
 
 class SpringFactors(NamedTuple):
@@ -158,10 +163,13 @@ def update_vjm(vjm: VJMModel, geometry: Geometry, factors: SpringFactors | None 
         The VJM model of ``geometry``: the same chain, the new springs.
 
     Raises:
-        GeometryError: non-positive or non-finite factors.
+        GeometryError: non-positive or non-finite factors, or a geometry whose model has
+            other joints (see :func:`same_joints`).
     """
     factors = vjm.factors if factors is None else factors
     _check_factors(factors)
+    if not same_joints(vjm, geometry):
+        raise GeometryError("the short sides change between rigid and beams: the VJM model has other joints, build it anew")
     chain = vjm.chain
     model = chain.model
     writer = _ModelWriter(model)
@@ -170,6 +178,11 @@ def update_vjm(vjm: VJMModel, geometry: Geometry, factors: SpringFactors | None 
     _write_anchors(chain)
     springs = _springs(model, geometry, factors, vjm.bar_nodes)
     return vjm._replace(geometry=geometry, springs=springs, factors=factors)
+
+
+def same_joints(vjm: VJMModel, geometry: Geometry) -> bool:
+    """True when ``geometry``'s VJM model has the joints of ``vjm`` (short sides both rigid or both beams)."""
+    return (vjm.geometry.stiffness.short_side_section is None) == (geometry.stiffness.short_side_section is None)
 
 
 def _write_anchors(chain: ClosedChain) -> None:
@@ -272,6 +285,31 @@ def bar_stiffness(geometry: Geometry, length_m: float, factors: SpringFactors = 
     return np.linalg.inv(C)
 
 
+def short_side_stiffness(geometry: Geometry, length_m: float) -> np.ndarray:
+    """6x6 stiffness of a short side's half-beam spring (inverse Timoshenko tip compliance) [SI].
+
+    The beam of ``stiffness.short_sides`` (a section) and the bars' material, clamped at
+    the short side's middle, loaded at its end ``length_m`` away.
+
+    Raises:
+        GeometryError: the short sides are rigid.
+    """
+    s = geometry.stiffness
+    sec = s.short_side_section
+    if sec is None:
+        raise GeometryError("the short sides are rigid: they have no spring")
+    E, G = s.material.young_modulus_Pa, s.material.shear_modulus_Pa
+    C = cantilever_compliance(
+        length_m,
+        E * sec.area_m2,
+        E * sec.second_moment_y_m4,
+        E * sec.second_moment_z_m4,
+        G * sec.torsion_constant_m4,
+        sec.shear_coefficient(s.material.poisson_ratio) * G * sec.area_m2,
+    )
+    return np.linalg.inv(C)
+
+
 def _springs(model: pin.Model, g: Geometry, factors: SpringFactors, nodes: tuple[float, ...]) -> tuple[Spring, ...]:
     springs = []
     k_actuator = np.array([[g.stiffness.actuator_stiffness_N_per_m * factors.actuator]])
@@ -283,6 +321,11 @@ def _springs(model: pin.Model, g: Geometry, factors: SpringFactors, nodes: tuple
             for j, (a, b) in enumerate(zip(cuts[:-1], cuts[1:])):
                 name = f"{leg}_bar{k}_node{j + 1}_spring" if b < 1.0 else f"{leg}_bar{k}_spring"
                 springs.append(Spring(name, spring_velocity_indices(model, name), bar_stiffness(g, (b - a) * length, factors)))
+        if g.stiffness.short_side_section is not None:
+            for side, width, ends in ((1, g.short_sides(i)[0], ("pa1", "pa3")), (2, g.short_sides(i)[1], ("pa2", "pa4"))):
+                for pa in ends:
+                    name = f"{leg}_short{side}_{pa}_spring"
+                    springs.append(Spring(name, spring_velocity_indices(model, name), short_side_stiffness(g, 0.5 * width)))
     return tuple(springs)
 
 
@@ -337,28 +380,76 @@ def _leg(model: pin.Model, g: Geometry, i: int, cut: str, loops: list, nodes: tu
         carriage, _inertia(box_inertia(CARRIAGE_SIZE, density), (0.5 * CARRIAGE_SIZE[0] + 0.01, 0, 0)), pin.SE3.Identity()
     )
     proximal = model.addJoint(carriage, pin.JointModelRZ(), P[f"{leg}_carriage_revolute"], f"{leg}_carriage_revolute")
-    short = (SHORT_SIDE_THICKNESS, SHORT_SIDE_THICKNESS)
-    model.appendBodyToJoint(proximal, _inertia(box_inertia((*short, d1), density), (0, 0, 0)), pin.SE3.Identity())
     model.addFrame(pin.Frame(f"{leg}_B", proximal, pin.SE3.Identity(), pin.FrameType.OP_FRAME))
+    rigid = g.stiffness.short_side_section is None
+    short = (SHORT_SIDE_THICKNESS, SHORT_SIDE_THICKNESS)
+    if rigid:  # a box with the URDF's visual size
+        model.appendBodyToJoint(proximal, _inertia(box_inertia((*short, d1), density), (0, 0, 0)), pin.SE3.Identity())
     ends = []
     for k, (length, pa_in, pa_out) in enumerate(((l1, "pa1", "pa2"), (l2, "pa3", "pa4")), start=1):
-        bar = model.addJoint(proximal, pin.JointModelRY(), P[f"{leg}_{pa_in}"], f"{leg}_{pa_in}")
+        # The carriage-side short side: rigid, or half-beams clamped at B (its middle), tips at the bars.
+        parent, placement = _short_side_half(model, g, proximal, pin.SE3.Identity(), P[f"{leg}_{pa_in}"], f"{leg}_short1_{pa_in}_spring")
+        bar = model.addJoint(parent, pin.JointModelRY(), placement, f"{leg}_{pa_in}")
         tip = _bar(model, g, bar, length, f"{leg}_bar{k}", nodes)
         end = model.addJoint(tip, pin.JointModelRY(), pin.SE3(_FLIP.T, np.zeros(3)), f"{leg}_{pa_out}")
         ends.append(end)
     # The distal short side hangs on the uncut end; the cut end carries a massless copy.
     carrier, copy = (ends[0], ends[1]) if cut == "pa4" else (ends[1], ends[0])
     down = -1.0 if cut == "pa4" else 1.0  # from the carrying end towards the other, along the distal z
-    distal = carrier
-    model.appendBodyToJoint(distal, _inertia(box_inertia((*short, d2), density), (0, 0, 0.5 * down * d2)), pin.SE3.Identity())
-    model.addFrame(pin.Frame(f"{leg}_C", distal, pin.SE3(np.eye(3), np.array([0, 0, 0.5 * down * d2])), pin.FrameType.OP_FRAME))
-    model.addFrame(pin.Frame(f"{leg}_{cut}_on_distal", distal, pin.SE3(np.eye(3), np.array([0, 0, down * d2])), pin.FrameType.OP_FRAME))
+    half = pin.SE3(np.eye(3), np.array([0.0, 0.0, 0.5 * down * d2]))
+    carrier_pa, cut_pa = ("pa2", "pa4") if cut == "pa4" else ("pa4", "pa2")
+    if rigid:
+        model.appendBodyToJoint(carrier, _inertia(box_inertia((*short, d2), density), half.translation), pin.SE3.Identity())
+    # Rigid, or half-beams clamped at C (its middle) whatever the cut: the tree reaches C from the
+    # carrying end through a reversed spring, then the cut end through a plain one.
+    middle, to_c = _short_side_half(model, g, carrier, pin.SE3.Identity(), half, f"{leg}_short2_{carrier_pa}_spring", reverse=True)
+    model.addFrame(pin.Frame(f"{leg}_C", middle, to_c, pin.FrameType.OP_FRAME))
+    far, to_end = _short_side_half(model, g, middle, to_c, to_c * half, f"{leg}_short2_{cut_pa}_spring")
+    model.addFrame(pin.Frame(f"{leg}_{cut}_on_distal", far, to_end, pin.FrameType.OP_FRAME))
     model.addFrame(pin.Frame(f"{leg}_{cut}_on_bar", copy, pin.SE3.Identity(), pin.FrameType.OP_FRAME))
     loops.append((f"{leg}_{cut}_on_bar", f"{leg}_{cut}_on_distal"))
     T = revolute_tilt(g, i)
-    side = model.addJoint(distal, pin.JointModelRZ(), pin.SE3(T, np.array([0.0, 0.0, 0.5 * down * d2])), f"{leg}_platform_revolute")
+    side = model.addJoint(middle, pin.JointModelRZ(), to_c * pin.SE3(T, np.zeros(3)), f"{leg}_platform_revolute")
     model.addFrame(pin.Frame(f"{leg}_mount", side, pin.SE3(T.T, np.zeros(3)), pin.FrameType.OP_FRAME))
     return side
+
+
+def _short_side_half(
+    model: pin.Model, g: Geometry, joint: int, start: pin.SE3, end: pin.SE3, spring: str, reverse: bool = False
+) -> tuple[int, pin.SE3]:
+    """Half a short side, from ``start`` to ``end`` (frames in ``joint``'s frame: z along the short side, y along the revolute axes).
+
+    Rigid short sides add nothing (the caller adds the whole side's mass) and return
+    ``(joint, end)``. Beams (``stiffness.short_sides`` a section): the half is a cantilever
+    clamped at ``start`` (or at ``end`` when ``reverse``), its 6-dof spring ``spring`` at the
+    other end, in beam axes (x from the clamp to the tip, y along the revolute axes), with
+    the compliance of :func:`short_side_stiffness`; its mass (section, length, density) sits
+    on the clamp's side. A reversed spring has its six joints in the reverse order
+    (``rz, ry, rx, tz, ty, tx``): their values are minus the tip deflection of the
+    cantilever, the same energy. Returns the joint that carries ``end`` and ``end``'s
+    placement in it.
+    """
+    section, density = g.stiffness.short_side_section, g.stiffness.material.density_kg_per_m3
+    if section is None:
+        return joint, end
+    offset = start.actInv(end.translation)  # along start's z
+    length = float(np.linalg.norm(offset))
+    towards = 1.0 if offset[2] > 0.0 else -1.0
+    centre = pin.SE3(np.eye(3), 0.5 * (start.translation + end.translation))
+    mass = _inertia(prismatic_bar_inertia(section, length, density), (0.0, 0.0, 0.0))
+    if not reverse:  # clamped at start, tip at end
+        axes = start.rotation @ _ALONG_Z[towards]
+        model.appendBodyToJoint(joint, mass, pin.SE3(axes, centre.translation))
+        frame = pin.SE3(axes, end.translation)
+        tip = add_six_dof_spring(model, joint, frame, spring)
+        return tip, frame.inverse() * end
+    axes = start.rotation @ _ALONG_Z[-towards]  # clamped at end, tip at start
+    frame = pin.SE3(axes, start.translation)
+    last = joint
+    for k, (suffix, joint_model) in enumerate(reversed(SPRING_JOINTS)):
+        last = model.addJoint(last, joint_model(), frame if k == 0 else pin.SE3.Identity(), f"{spring}_{suffix}")
+    model.appendBodyToJoint(last, mass, frame.inverse() * pin.SE3(axes, centre.translation))
+    return last, frame.inverse() * end
 
 
 def _platform(model: pin.Model, g: Geometry, platform_on: str, side_joints: dict, loops: list) -> None:
@@ -378,7 +469,8 @@ def _platform(model: pin.Model, g: Geometry, platform_on: str, side_joints: dict
         # Platform frame (the TCP, world-aligned at Zero) = mount * SE3(F_i, r e_i)^-1.
         placement = pin.SE3(T.T @ F.T, T.T @ np.array([-g.r, 0.0, 0.0]))
         welded = tuple(leg for leg in LEGS if leg != platform_on)
-    model.appendBodyToJoint(joint, _inertia(box_inertia((PLATFORM_SIZE,) * 3, density), placement.translation), placement)
+    # The box centred on the platform frame (the TCP): its centre is 0 in that frame.
+    model.appendBodyToJoint(joint, _inertia(box_inertia((PLATFORM_SIZE,) * 3, density), (0.0, 0.0, 0.0)), placement)
     model.addFrame(pin.Frame("tcp", joint, placement, pin.FrameType.OP_FRAME))
     for leg in welded:
         j = LEGS.index(leg)
