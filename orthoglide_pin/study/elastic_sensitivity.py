@@ -27,7 +27,7 @@ implicit function theorem
 (:meth:`~orthoglide_pin.closedchain.elastostatics.ElastostaticSolver.sensitivity` solves the
 KKT matrix for all columns, with the exact Hessian of the Lagrangian). The partials at fixed
 ``(q, lambda)`` -- of the KKT residual and of the frames' positions -- are central differences on
-two spare VJM models moved in place to ``p +- h`` (:data:`PARAMETER_STEP`): a smooth closed-form
+a spare VJM model moved in place to ``p + h`` then ``p - h`` (:data:`PARAMETER_STEP`): a smooth closed-form
 map of ``p`` (joint placements, anchors, spring stiffnesses; no solve inside), so the
 difference's error is its truncation (order ``h^2``) plus rounding (order ``eps |F| / h``).
 Measured on the prototype and on a tilted actuator axis: steps of 1e-4 and 1e-5 give Jacobians
@@ -79,7 +79,7 @@ class GaugeForceError(OrthoglideError, ValueError):
 
 
 class _Models:
-    """A VJM model of the geometry and two spares moved in place to ``p +- h`` (each built on first use)."""
+    """A VJM model of the geometry and a spare moved in place to ``p +- h`` (each built on first use)."""
 
     def __init__(self, geometry: Geometry, factors: SpringFactors, bar_nodes: tuple[float, ...]) -> None:
         self.geometry = geometry
@@ -93,7 +93,7 @@ class _Models:
         return self.at("base", self.geometry)
 
     def at(self, role: str, geometry: Geometry) -> ElastostaticModel:
-        """The model kept for ``role`` (``base``, ``plus``, ``minus``), moved to ``geometry``."""
+        """The model kept for ``role`` (``base`` or ``spare``), moved to ``geometry``."""
         model = self._kept.get(role)
         if model is None:
             model = self._kept[role] = ElastostaticModel(geometry, factors=self.factors, bar_nodes=self.bar_nodes)
@@ -310,8 +310,8 @@ class ElasticReadingSensitivity:
         :data:`NEGLIGIBLE_MULTIPLIER_N` (the geometric stiffness, ``|lambda|`` times the
         constraints' curvature, is then below 1e-10 of the springs').
 
-        The spare models of each case's model set are moved in place to ``p + h`` and
-        ``p - h``, one parameter after the other.
+        One spare model per model set is moved in place to ``p + h``, then ``p - h``, one
+        parameter after the other.
         """
         k = len(names)
         dF = [np.empty((c.models.base.solver.n_free + c.models.base.solver.n_rows, k)) for c, _ in cases]
@@ -319,21 +319,21 @@ class ElasticReadingSensitivity:
         groups = list({id(c.models): c.models for c, _ in cases}.values())
         for j, name in enumerate(names):
             value = self.geometry.parameter(name)
-            moved = {
-                id(m): tuple(
-                    m.at(role, self.geometry.with_parameter(name, value + sign * self.step))
-                    for role, sign in (("plus", 1.0), ("minus", -1.0))
-                )
-                for m in groups
-            }
-            for (posture, frames), F, x in zip(cases, dF, dx_fixed):
-                plus, minus = moved[id(posture.models)]
-                eq = posture.result.equilibrium
-                q, lam = np.asarray(eq.q), eq.multipliers
-                F[:, j] = (plus.solver.kkt_residual(q, lam, posture.loads) - minus.solver.kkt_residual(q, lam, posture.loads)) / (
-                    2.0 * self.step
-                )
-                x[:, :, j] = (_positions(plus, q, frames) - _positions(minus, q, frames)) / (2.0 * self.step)
+            for sign in (1.0, -1.0):
+                perturbed = self.geometry.with_parameter(name, value + sign * self.step)
+                spares = {id(m): m.at("spare", perturbed) for m in groups}
+                weight = sign / (2.0 * self.step)
+                for (posture, frames), F, x in zip(cases, dF, dx_fixed):
+                    spare = spares[id(posture.models)]
+                    eq = posture.result.equilibrium
+                    q = np.asarray(eq.q)
+                    contribution_F = weight * spare.solver.kkt_residual(q, eq.multipliers, posture.loads)
+                    contribution_x = weight * _positions(spare, q, frames)
+                    if sign > 0.0:
+                        F[:, j], x[:, :, j] = contribution_F, contribution_x
+                    else:
+                        F[:, j] += contribution_F
+                        x[:, :, j] += contribution_x
         out = []
         for (posture, frames), F, x, full in zip(cases, dF, dx_fixed, exact or [True] * len(cases)):
             base = posture.models.base
