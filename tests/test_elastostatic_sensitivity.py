@@ -8,6 +8,7 @@ import pinocchio as pin
 import pytest
 
 from orthoglide_pin import PROTOTYPE
+from orthoglide_pin.closedchain.elastostatics import FrameLoad, Loads
 from orthoglide_pin.errors import ElastostaticError
 from orthoglide_pin.machine.elastostatics import ElastostaticModel, make_loads
 
@@ -201,3 +202,46 @@ def test_analytic_geometric_stiffness_equals_differences_of_pinocchio_first_deri
         assert np.max(np.abs(differences)) > 0.1  # N/m, N, N m/rad: every term is there
         # measured 1.4e-11 to 2.2e-11 of the largest entry (the differences' own error)
         assert np.max(np.abs(analytic - differences)) < 1e-9 * np.max(np.abs(differences))
+
+
+def _bar_pushed_by_an_arm(offset: float):
+    """A bar clamped at the world origin along +x (a 6-dof spring at its tip, a rigid lever
+    beyond) and a rigid arm on a motor (a revolute about z) whose end must meet the lever's end
+    (a ``3d`` loop). The arm is ``offset`` longer than the gap: the assembly is preloaded."""
+    from orthoglide_pin.closedchain.elastostatics import ElastostaticSolver, Spring
+    from orthoglide_pin.closedchain.loader import closed_chain_from_model
+    from orthoglide_pin.closedchain.springs import add_six_dof_spring, spring_velocity_indices
+    from orthoglide_pin.machine.vjm import bar_stiffness
+
+    length, arm, lever = 0.3, 0.1, 0.05
+    model = pin.Model()
+    tip = add_six_dof_spring(model, 0, pin.SE3(np.eye(3), np.array([length, 0.0, 0.0])), "bar")
+    # the loop point a lever beyond the spring: its rotations move it, and the loop force has a moment
+    model.addFrame(pin.Frame("tip", tip, pin.SE3(np.eye(3), np.array([lever, 0.0, 0.0])), pin.FrameType.OP_FRAME))
+    motor = model.addJoint(0, pin.JointModelRZ(), pin.SE3(np.eye(3), np.array([length + lever, -arm, 0.0])), "motor")
+    model.addFrame(pin.Frame("arm_end", motor, pin.SE3(np.eye(3), np.array([0.0, arm + offset, 0.0])), pin.FrameType.OP_FRAME))
+    chain = closed_chain_from_model(model, {"closed_loop": [["tip", "arm_end"]], "type": ["3d"], "name_mot": ["motor"]})
+    spring = Spring("bar", spring_velocity_indices(model, "bar"), bar_stiffness(PROTOTYPE, length))
+    return ElastostaticSolver(chain, [spring])
+
+
+def test_sensitivity_of_a_point_loop_uses_the_differences_and_matches_full_solves():
+    # A 3d (point) loop: no analytic curvature, the central differences of Pinocchio's A^T lam.
+    solver = _bar_pushed_by_an_arm(offset=2e-4)
+    loads = Loads(np.zeros(3), (FrameLoad("tip", np.array([0.0, 0.0, -20.0, 0.0, 0.0, 0.0])),))
+    motor = solver.chain.actuated_q[0]
+    theta, h = 0.01, 1e-6
+
+    def solve(angle):
+        q0 = np.zeros(solver.model.nq)
+        q0[motor] = angle
+        return solver.solve(q0, loads)
+
+    base = solve(theta)
+    assert np.max(np.abs(base.multipliers)) > 10.0  # N: preloaded and loaded
+    fd = (np.asarray(solve(theta + h).q) - solve(theta - h).q) / (2 * h)
+    dq, _ = solver.sensitivity(base, loads)
+    springs_only, _ = solver.sensitivity(base, loads, exact=False)
+    # measured: 8e-11 of the largest component; the springs alone 1.6e-2
+    assert np.max(np.abs(dq[:, 0] - fd)) < 1e-8 * np.max(np.abs(fd))
+    assert np.max(np.abs(springs_only[:, 0] - fd)) > 1e-3 * np.max(np.abs(fd))
