@@ -383,12 +383,12 @@ def build_scene(
 
     arrow_scale = None
     if parameter is not None:
-        J = reading_sensitivity(machine).jacobian((parameter,))[:, 0] * (1e3 * from_boundary(parameter, 1.0))  # mm per unit
+        J = _reading_jacobian(machine, closure, parameter) * (1e3 * from_boundary(parameter, 1.0))  # mm per unit
         unit = parameter_unit(parameter)
         largest = float(np.max(np.abs(J)))
         arrow_scale = ARROW_MAX / largest if largest > 0 else 0.0
         caption = (
-            f"arrows: reading change per {unit} of {parameter} (rigid closure's sensitivity); {arrow_scale * 1e3:.3g} mm of "
+            f"arrows: reading change per {unit} of {parameter} ({closure} closure's sensitivity); {arrow_scale * 1e3:.3g} mm of "
             f"arrow per 1 mm/{unit} (longest {largest:.3g} mm/{unit}); red = Max posture, blue = Min posture; "
             f"deformed mechanism ({{closure}}): {parameter} + {exaggerate:g} {unit}, over the translucent nominal"
         )
@@ -416,6 +416,15 @@ def build_scene(
         tcp_deflection,
         exaggerate if loaded else None,
     )
+
+
+def _reading_jacobian(machine: Machine, closure: str, parameter: str) -> np.ndarray:
+    """d(the twelve readings)/d(parameter) [m per m or rad] of the closure's model (exact: implicit function theorem)."""
+    if closure == "elastic":
+        from .study.elastic_sensitivity import elastic_reading_sensitivity
+
+        return elastic_reading_sensitivity(machine).jacobian((parameter,))[:, 0]
+    return reading_sensitivity(machine).jacobian((parameter,))[:, 0]
 
 
 def _deformed_solver(deformed: Machine, closure: str, postures) -> tuple:

@@ -80,7 +80,7 @@ def test_scene_holds_mechanism_gauges_and_tcp(server):
 
 def test_sensitivity_arrows_are_scaled_jacobian_entries(server):
     server.vis.delete()
-    info = viewer.build_scene(server.vis, PROTOTYPE, posture="Zero", parameter="axis_tilt_y_a", exaggerate=2.0)
+    info = viewer.build_scene(server.vis, PROTOTYPE, posture="Zero", parameter="axis_tilt_y_a", exaggerate=2.0, closure="rigid")
     from orthoglide_pin.study.sensitivity import ReadingSensitivity
 
     J = ReadingSensitivity(PROTOTYPE).jacobian(("axis_tilt_y_a",))[:, 0] * 1e3 * np.pi / 180  # mm/deg

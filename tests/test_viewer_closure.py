@@ -171,3 +171,31 @@ def test_an_exaggerated_error_beyond_small_deflections_is_drawn_rigid_and_said(s
     server.vis.delete()
     info = viewer.build_scene(server.vis, PROTOTYPE, posture="XMax", parameter="bar_diff_x", exaggerate=0.5)
     assert "deformed mechanism (elastic closure): bar_diff_x + 0.5 mm" in info.arrow_caption
+
+
+def test_sensitivity_arrows_are_the_closures_jacobian(server):
+    """Each arrow's drawn length (twice its head-to-shaft centre distance) is scale x |d reading / d parameter|
+    of the closure's own model: elastic by default, rigid on request; they differ for a tilt out of the leg's plane."""
+    from orthoglide_pin.machine.gauges import READINGS
+    from orthoglide_pin.study.elastic_sensitivity import ElasticReadingSensitivity
+    from orthoglide_pin.study.sensitivity import ReadingSensitivity
+
+    per_deg = 1e3 * math.pi / 180  # m/rad -> mm/deg
+    expected = {
+        "elastic": ElasticReadingSensitivity(PROTOTYPE).jacobian(("axis_tilt_y_a",))[:, 0] * per_deg,
+        "rigid": ReadingSensitivity(PROTOTYPE).jacobian(("axis_tilt_y_a",))[:, 0] * per_deg,
+    }
+    assert np.max(np.abs(expected["elastic"] - expected["rigid"])) > 1e-3  # mm/deg
+    for closure, J in expected.items():
+        server.vis.delete()
+        info = viewer.build_scene(server.vis, PROTOTYPE, posture="Zero", parameter="axis_tilt_y_a", exaggerate=0.5, closure=closure)
+        assert f"({closure} closure's sensitivity)" in info.arrow_caption
+        assert info.arrow_scale == pytest.approx(viewer.ARROW_MAX / np.max(np.abs(J)), rel=1e-9)
+        for k, name in enumerate(READINGS):
+            shaft = info.nodes.get(f"orthoglide/extras/sensitivity/{name}/shaft")
+            head = info.nodes.get(f"orthoglide/extras/sensitivity/{name}/head")
+            if shaft is None:
+                assert abs(J[k]) * info.arrow_scale < 1e-6
+                continue
+            length = 2.0 * np.linalg.norm(head[:3, 3] - shaft[:3, 3])
+            assert length == pytest.approx(info.arrow_scale * abs(J[k]), abs=1e-12)
