@@ -45,7 +45,7 @@ def test_poses_equal_one_cold_elastic_solve_per_sample(rng, errors):
         machine = _random_machine(rng, errors)
         rhos = _random_postures(rng, machine, 6)
         tcp, angle = _one_at_a_time(machine, rhos)
-        for kwargs in ({}, {"along_line": True}, {"force_elastic": True}):
+        for kwargs in ({}, {"along_line": True}, {"force_elastic": True}, {"rigid_residuals": False}):
             poses = full_model_poses(machine, rhos, "elastic", **kwargs)
             np.testing.assert_allclose(poses.tcp, tcp, rtol=0, atol=TOLERANCE_M)
             np.testing.assert_allclose(poses.rotation_rad, angle, rtol=0, atol=TOLERANCE_M)
@@ -55,6 +55,16 @@ def test_poses_equal_one_cold_elastic_solve_per_sample(rng, errors):
         np.testing.assert_allclose(warm.tcp, tcp, rtol=0, atol=TOLERANCE_M)
         if not errors:  # the loops close: the rigid gate answers every sample, no Newton needed
             assert full_model_poses(machine, rhos, "elastic").elastic_solves == 0
+
+
+def test_rigid_residuals_skipped_after_the_first_miss_only_on_request(rng):
+    machine = _random_machine(rng)
+    rhos = _random_postures(rng, machine, 4)
+    full = full_model_poses(machine, rhos, "elastic")
+    light = full_model_poses(machine, rhos, "elastic", rigid_residuals=False)
+    assert np.all(full.rigid_residual_m > 1e-9) and full.rigid_residual_m[0] == light.rigid_residual_m[0]
+    assert np.all(np.isnan(light.rigid_residual_m[1:]))
+    np.testing.assert_array_equal(full_model_poses(machine, rhos, "rigid", rigid_residuals=False).rigid_residual_m, full.rigid_residual_m)
 
 
 def test_rigid_poses_are_the_rigid_closure(rng):

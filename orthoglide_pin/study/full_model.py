@@ -69,6 +69,7 @@ def full_model_poses(
     deformations: np.ndarray | None = None,
     along_line: bool = False,
     force_elastic: bool = False,
+    rigid_residuals: bool = True,
 ) -> FullModelPoses:
     """TCP and platform rotation of the full model at each row of ``rhos`` [m].
 
@@ -83,6 +84,10 @@ def full_model_poses(
             (a grid row); each warm start extrapolates the two previous deformations.
         force_elastic: Elastic closure: solve the elastostatic equilibrium at every
             sample, even where the rigid closure is exact (the reference path of the tests).
+        rigid_residuals: Elastic closure: solve the rigid closure at every sample (its
+            residual is a result). With False, once a rigid closure misses, the later
+            samples go straight to the elastostatic equilibrium (the same answer, without
+            the rigid solve) and their ``rigid_residual_m`` is NaN.
 
     Raises:
         ActuatorRangeError, UnreachableError, ClosureError, ElastostaticError: as the
@@ -100,14 +105,19 @@ def full_model_poses(
     deformation = np.zeros((n, model_e.model.nq)) if model_e is not None else None
     tcp_e = model_e.frame_id("tcp") if model_e is not None else 0
     solves = 0
+    skip_rigid = False  # elastic, rigid_residuals=False, after the first rigid miss
     for k, rho in enumerate(rhos):
-        rigid = solver.solve(rho)
-        residual[k] = rigid.residual_m
-        if model_e is None or (rigid.exact and not force_elastic):
-            pin.forwardKinematics(model, data, rigid.q)
-            placement = pin.updateFramePlacement(model, data, tcp_id)
-            tcp[k], angle[k] = placement.translation, np.linalg.norm(pin.log3(placement.rotation))
-            continue
+        if skip_rigid:
+            residual[k] = np.nan
+        else:
+            rigid = solver.solve(rho)
+            residual[k] = rigid.residual_m
+            if model_e is None or (rigid.exact and not force_elastic):
+                pin.forwardKinematics(model, data, rigid.q)
+                placement = pin.updateFramePlacement(model, data, tcp_id)
+                tcp[k], angle[k] = placement.translation, np.linalg.norm(pin.log3(placement.rotation))
+                continue
+            skip_rigid = not rigid_residuals and not rigid.exact
         guess = initial_guess(model_e.vjm, rho)  # holds the actuators; deformations leave them at zero
         if deformations is not None:
             start = guess + deformations[k]

@@ -64,7 +64,8 @@ def _slice_map(geometry: Geometry, g: Geometry, xs: np.ndarray, z: float, machin
         if not columns:
             continue
         rhos_row = np.array(rhos)
-        poses = full_model_poses(machine, rhos_row, closure, along_line=True)  # a grid row: warm starts along it
+        # a grid row: warm starts along it; no rigid residuals needed once the rigid loops miss
+        poses = full_model_poses(machine, rhos_row, closure, along_line=True, rigid_residuals=False)
         values[i, columns] = np.linalg.norm(poses.tcp - pss.direct_kinematics(rhos_row), axis=1) * 1e3
     return values
 
