@@ -12,6 +12,7 @@ module runs; a SIGINT there still ends in Python's ``KeyboardInterrupt`` traceba
 
 from __future__ import annotations
 
+import os
 import signal
 import sys
 
@@ -37,6 +38,10 @@ def run() -> int:
     """Entry point of the ``orthoglide`` command; returns its exit status."""
     for s in _MESSAGES:
         signal.signal(s, _stop_while_starting)
+    # The package's matrices are small (at most a few hundred rows): BLAS threads only add
+    # overhead, and on a loaded machine they fight over the cores (a 150 x 150 inverse took
+    # 41 ms with two threads, 1.7 ms with one). Set before numpy loads; the user's value wins.
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     from .cli import main  # main() installs its own handlers, and restores these after
 
     return main()

@@ -87,6 +87,9 @@ class LoopClosureSolver:
         tolerance: Residual norm that counts as closed [m].
         max_iterations: Iteration cap; reaching it without convergence raises.
         angle_weight: Length that turns weld rotation errors into metres [m].
+        data: A ``pin.Data`` of the chain's model to work in (default: a new one). Share
+            one between the solvers of a model: a Data holds nv^3 derivative tensors
+            (about 30 MB at nv = 96).
     """
 
     def __init__(
@@ -95,10 +98,11 @@ class LoopClosureSolver:
         tolerance: float = EXACT_TOLERANCE,
         max_iterations: int = 50,
         angle_weight: float = 1.0,
+        data: pin.Data | None = None,
     ) -> None:
         self.chain = chain
         self.model = chain.model
-        self.data = self.model.createData()
+        self.data = self.model.createData() if data is None else data
         self.tolerance = tolerance
         self.max_iterations = max_iterations
         self.cdatas = [c.createData() for c in chain.constraints]

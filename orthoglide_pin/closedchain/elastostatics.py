@@ -153,7 +153,7 @@ class ElastostaticSolver:
         self.data = model.createData()
         self.springs = tuple(springs)
         self.max_iterations = max_iterations
-        self.loops = LoopClosureSolver(chain, angle_weight=1.0)
+        self.loops = LoopClosureSolver(chain, angle_weight=1.0, data=self.data)  # one Data: see LoopClosureSolver
         self.free = np.asarray(chain.passive_v, dtype=int)
         self.n_free = self.free.size
         self.n_rows = self.loops.n_rows

@@ -69,10 +69,10 @@ class ElasticClosureSolver:
         geometry = elastostatics.geometry
         self.omodel = OrthoglideModel.from_chain(elastostatics.vjm.chain, geometry)
         self.model = self.omodel.model
-        self.data = self.model.createData()
+        self.data = elastostatics.data  # one pin.Data per model (each holds nv^3 tensors)
         self.pss = PSSModel.from_geometry(geometry)
         self.tolerance = EXACT_TOLERANCE
-        self._loops = LoopClosureSolver(elastostatics.vjm.chain, angle_weight=geometry.d)
+        self._loops = LoopClosureSolver(elastostatics.vjm.chain, angle_weight=geometry.d, data=self.data)
         self._tcp = self.omodel.frame_id("tcp")
         self.last = None
 

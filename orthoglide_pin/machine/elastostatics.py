@@ -158,7 +158,7 @@ class ElastostaticModel:
         self.vjm: VJMModel = build_vjm(geometry, platform_on, parallelogram_cut, factors, bar_nodes)
         self.solver = ElastostaticSolver(self.vjm.chain, self.vjm.springs)
         self.model = self.vjm.chain.model
-        self.data = self.model.createData()
+        self.data = self.solver.data  # one pin.Data per model (each holds nv^3 tensors)
         self._tcp = self.vjm.chain.frame_id("tcp")
         self._actuators = self.vjm.chain.actuated_q
         self._guess_indices = guess_indices(self.vjm)  # the joints do not change with the geometry
