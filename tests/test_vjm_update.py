@@ -271,3 +271,20 @@ def test_bad_stiffness_values_are_refused_at_the_machine(values, message):
     assert "\n" not in str(error.value)
     assert machine.geometry == PROTOTYPE and model.geometry == PROTOTYPE
     assert_same_model(model.vjm, build_vjm(PROTOTYPE))
+
+
+def test_the_elastic_comparison_moves_one_model_through_geometries_and_factors():
+    from orthoglide_pin.machine.pss import PSSModel
+    from orthoglide_pin.study import elastic_comparison as ec
+
+    variations = (("default", SpringFactors()), ("actuators 10x softer", SpringFactors(actuator=0.1)))
+    builds = vjm_builds()
+    effects = ec.elastostatic_comparison(parameters=("axis_tilt_x_a", "bar_diff_y"), grid=2, variations=variations)
+    assert vjm_builds() == builds + 1
+    pss = PSSModel.from_geometry(PROTOTYPE)
+    for effect in effects:  # against a fresh model per geometry and factors
+        geometry = PROTOTYPE.with_parameter(effect.parameter, ec.from_boundary(effect.parameter, effect.magnitude))
+        samples, _ = ec.reachable_samples(geometry, 2)
+        for label, factors in variations:
+            fresh = ec._elastic_discrepancy(ElastostaticModel(geometry, factors=factors), samples, pss.direct_kinematics(samples))
+            assert effect.elastic_tcp_m[label] == pytest.approx(fresh[0], rel=1e-12, abs=1e-18)

@@ -95,6 +95,7 @@ def elastostatic_comparison(
     """Rigid and elastostatic discrepancies of each error parameter, with the stiffness variations."""
     magnitudes = magnitudes or {"mm": 0.1, "deg": 0.1}
     pss = PSSModel.from_geometry(base)
+    model = ElastostaticModel(base)  # one VJM model, moved in place to each geometry and spring factors
     out = []
     for name in parameters:
         unit = parameter_unit(name)
@@ -105,7 +106,8 @@ def elastostatic_comparison(
         rigid = discrepancy(geometry, grid, pss_geometry=base).max_tcp_difference_m
         elastic, angle, preload, energy = {}, 0.0, 0.0, 0.0
         for label, factors in variations:
-            tcp, a, f, e = _elastic_discrepancy(ElastostaticModel(geometry, factors=factors), samples, predicted)
+            model.set_geometry(geometry, factors)
+            tcp, a, f, e = _elastic_discrepancy(model, samples, predicted)
             elastic[label] = tcp
             if label == variations[0][0]:
                 angle, preload, energy = a, f, e
