@@ -110,6 +110,20 @@ def test_calibrate_closure_flags(capsys, tmp_path):
     assert code == 0 and "elastic closure" in out.splitlines()[0], err
 
 
+def test_calibrate_says_when_the_readings_came_from_the_other_closure(capsys, tmp_path):
+    readings = tmp_path / "r.csv"
+    assert run(capsys, "simulate", "--closure", "rigid", "--out", readings)[0] == 0
+    code, out, err = run(capsys, "calibrate", readings, "--params", "rho")
+    assert code == 0, err
+    assert "simulated with the rigid closure (their header), this fit uses the elastic one" in out
+    code, out, err = run(capsys, "calibrate", readings, "--params", "rho", "--closure", "rigid", "--json")
+    assert code == 0, err
+    data = json.loads(out)
+    assert (data["readings_closure"], data["closure"]) == ("rigid", "rigid")
+    code, out, err = run(capsys, "calibrate", readings, "--params", "rho", "--closure", "rigid")
+    assert code == 0 and "simulated with" not in out, err
+
+
 @pytest.fixture(scope="module")
 def gauge_force_case(tmp_path_factory):
     """Readings simulated with a 1 N gauge force on a geometry with encoder offsets."""

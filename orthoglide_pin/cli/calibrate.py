@@ -99,7 +99,7 @@ def run(args: argparse.Namespace) -> int:
     geometry = geometry_from_args(args)
     names = resolve_parameters(args.params)
     bar_radius = None if args.bar_radius is None else args.bar_radius * 1e-3
-    combine, labels, recorded = None, READINGS, None
+    combine, labels, recorded, simulated_with = None, READINGS, None, None
     if args.paper_experiment is not None:
         if args.paper_experiment == 1:
             observations = experiment_differences(1) * 1e-3
@@ -110,6 +110,7 @@ def run(args: argparse.Namespace) -> int:
     else:
         readings_file = read_readings_file(args.readings)
         observations, recorded = readings_file.readings, readings_file.measurement
+        simulated_with = readings_file.header.get("closure")  # simulate's closure, if the file says
         source = args.readings
     measurement = resolve_measurement(recorded, args.gauge_model, bar_radius, args.gauge_fraction, source)
     if combine is None:
@@ -164,6 +165,7 @@ def run(args: argparse.Namespace) -> int:
         "method": args.method,
         "model": model_label,
         "closure": closure,
+        "readings_closure": simulated_with,
         "gauge_force_modelled": closure == "elastic",
         "measurement": {**measurement.to_json(), "description": measurement.describe(), "from_header": recorded is not None},
         "parameter_units": {n: parameter_unit(n) for n in names},
@@ -265,6 +267,11 @@ def _print(report: dict, result, labels, unc) -> None:
     print(f"Identification from {report['source']} ({report['method']}, {report['model']} model{closure})")
     origin = "from the readings file's header" if measured["from_header"] else "assumed: the readings have no measurement header"
     print(f"measurement: {measured['description']} ({origin})")
+    if report["readings_closure"] and report["closure"] and report["readings_closure"] != report["closure"]:
+        print(
+            f"note: the readings were simulated with the {report['readings_closure']} closure (their header), "
+            f"this fit uses the {report['closure']} one (--closure {report['readings_closure']} to fit with the same model)"
+        )
     if report["closure"] == "rigid" and measured["gauge_model"] != "midline":
         print("closure: rigid (the elastic closure models midline gauges only)")
     if measured["gauge_force_n"]:
