@@ -11,8 +11,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 
-def _save(fig, path: Path) -> Path:
-    fig.tight_layout()
+def _save(fig, path: Path, tight: bool = True) -> Path:
+    if tight:  # the layout engine measures every text: a fixed layout (subplots_adjust) is cheaper
+        fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
@@ -105,7 +106,10 @@ def monte_carlo_histograms(errors_mm: np.ndarray, predicted_std_mm: np.ndarray, 
     n = errors_mm.shape[1]
     cols = 3
     rows = int(np.ceil(n / cols))
-    fig, axes = plt.subplots(rows, cols, figsize=(11, 2.8 * rows))
+    width, height = 11.0, 2.8 * rows
+    fig, axes = plt.subplots(rows, cols, figsize=(width, height))
+    # A fixed layout (margins in inches) instead of tight_layout: a third of the figure's time.
+    fig.subplots_adjust(left=0.55 / width, right=1.0 - 0.35 / width, bottom=0.45 / height, top=1.0 - 0.3 / height, wspace=0.3, hspace=0.45)
     for k, ax in enumerate(np.ravel(axes)):
         if k >= n:
             ax.axis("off")
@@ -121,12 +125,13 @@ def monte_carlo_histograms(errors_mm: np.ndarray, predicted_std_mm: np.ndarray, 
         ax.set_ylabel("density [1/mm]")
     for ax in np.ravel(axes)[:n]:
         ax.legend(fontsize=6, loc="upper right")
-    return _save(fig, path)
+    return _save(fig, path, tight=False)
 
 
 def stiffness_map(x_mm, y_mm, values: np.ndarray, path: Path) -> Path:
     """Smallest translational eigen-stiffness [N/um] over the z = 0 slice; NaN (blank) out of reach."""
     fig, ax = plt.subplots(figsize=(5.4, 4.4))
+    fig.subplots_adjust(left=0.75 / 5.4, right=1.0 - 0.2 / 5.4, bottom=0.55 / 4.4, top=1.0 - 0.55 / 4.4)  # fixed layout
     im = ax.pcolormesh(x_mm, y_mm, np.ma.masked_invalid(values), shading="auto", cmap="viridis")
     ax.set_xlabel("TCP x [mm]")
     ax.set_ylabel("TCP y [mm]")
@@ -135,12 +140,15 @@ def stiffness_map(x_mm, y_mm, values: np.ndarray, path: Path) -> Path:
     )
     ax.set_aspect("equal")
     fig.colorbar(im, ax=ax, label="k_min [N/um]")
-    return _save(fig, path)
+    return _save(fig, path, tight=False)
 
 
 def design_std_bars(parameters, stds: dict[str, list[float]], path: Path) -> Path:
     """Std of each parameter [mm or deg] per protocol (grouped bars, log scale)."""
     fig, ax = plt.subplots(figsize=(7.0, 3.8))
+    fig.subplots_adjust(
+        left=1.05 / 7.0, right=1.0 - 0.15 / 7.0, bottom=0.75 / 3.8, top=1.0 - 0.35 / 3.8
+    )  # fixed: cheaper than tight_layout
     width = 0.8 / max(len(stds), 1)
     x = np.arange(len(parameters))
     for k, (label, values) in enumerate(stds.items()):
@@ -150,13 +158,15 @@ def design_std_bars(parameters, stds: dict[str, list[float]], path: Path) -> Pat
     ax.set_ylabel("std of the estimate [mm]")
     ax.set_title("Std of each parameter: the paper's protocol against designed ones")
     ax.legend(fontsize=8)
-    return _save(fig, path)
+    return _save(fig, path, tight=False)
 
 
 def tcp_std_maps(x_mm, y_mm, maps: dict[str, np.ndarray], path: Path) -> Path:
     """TCP std [mm] over the z = 0 slice of the workspace per protocol, one colour scale;
     NaN (blank) where the actuators cannot reach; each title gives the map's largest value."""
-    fig, axes = plt.subplots(1, len(maps), figsize=(4.6 * len(maps), 4.0))
+    width = 4.6 * len(maps)
+    fig, axes = plt.subplots(1, len(maps), figsize=(width, 4.0))
+    fig.subplots_adjust(left=0.75 / width, right=1.0 - 0.2 / width, bottom=0.55 / 4.0, top=1.0 - 0.55 / 4.0, wspace=0.35)  # fixed layout
     axes = np.atleast_1d(axes)
     vmax = max(float(np.nanmax(v)) for v in maps.values())
     for ax, (title, values) in zip(axes, maps.items()):
@@ -166,4 +176,4 @@ def tcp_std_maps(x_mm, y_mm, maps: dict[str, np.ndarray], path: Path) -> Path:
         ax.set_title(f"{title}\nz = 0 slice, max {np.nanmax(values):.3g} mm", fontsize=9)
         ax.set_aspect("equal")
         fig.colorbar(im, ax=ax, label="TCP std [mm]")
-    return _save(fig, path)
+    return _save(fig, path, tight=False)
