@@ -81,17 +81,17 @@ def test_a_load_parameter_through_the_residual_derivative():
     solver = model.solver
     base = model.solve(RHO, make_loads(tcp_wrench=wrench))
     q, lam = np.asarray(base.q), np.asarray(base.equilibrium.multipliers)
-    # 10 N steps: solves warm-started 1-3 N away stop after two Newton steps, about 1e-13 m
-    # from the equilibrium, which spoils the differences at 4e-7; at 10 N (three steps)
-    # they agree to 2e-8 (measured), and the cubic term of the response is below that.
-    e, h = np.array([0.0, 1.0, 0.0, 0.0, 0.0, 0.0]), 10.0  # N
+    # 1 N steps: measured 1.3e-9. (Newton's stop once trusted a single step ratio: solves
+    # warm-started 1 N away stopped after two steps, 1e-13 m short, and these differences
+    # were off by 3.7e-7.)
+    e, h = np.array([0.0, 1.0, 0.0, 0.0, 0.0, 0.0]), 1.0  # N
     plus, minus = make_loads(tcp_wrench=wrench + h * e), make_loads(tcp_wrench=wrench - h * e)
     residual = (solver.kkt_residual(q, lam, plus) - solver.kkt_residual(q, lam, minus)) / (2 * h)
     dq, dlam = solver.sensitivity(base.equilibrium, make_loads(tcp_wrench=wrench), residual_derivative=residual)
     assert dq.shape == (model.model.nv, 1)
     fd = (_solve(model, RHO, plus, base.q)[0] - _solve(model, RHO, minus, base.q)[0]) / (2 * h)
     assert np.max(np.abs(fd)) > 1e-8  # m/N: the load does move the mechanism
-    assert np.max(np.abs(dq[:, 0] - fd)) < 1e-7 * np.max(np.abs(fd))
+    assert np.max(np.abs(dq[:, 0] - fd)) < 1e-8 * np.max(np.abs(fd))
 
 
 def test_a_geometric_parameter_through_the_residual_derivative():
@@ -174,7 +174,7 @@ def test_newton_with_the_exact_hessian_converges_quadratically():
     springs = model.solver.solve(np.asarray(q0), loads)
     exact = model.solver.solve(np.asarray(q0), loads, exact_hessian=True)
     assert np.max(np.abs(np.asarray(exact.q) - springs.q)) < 1e-11  # the same equilibrium
-    # measured: 3 iterations (residual 1.4e-14) against 6 (residual 1.6e-12) for H = K
+    # measured: 3 iterations (residual 3.6e-14) against 6 (residual 1.6e-12) for H = K
     assert exact.iterations < springs.iterations
     r = model.solver.kkt_residual(np.asarray(exact.q), np.asarray(exact.multipliers), loads)
     assert np.max(np.abs(r)) < 1e-12

@@ -248,7 +248,7 @@ class ElastostaticSolver:
             raise ElastostaticError(f"the initial configuration must be {self.model.nq} finite numbers")
         loaded = not loads.is_zero
         lam = np.zeros(self.n_rows)
-        previous = math.inf
+        previous, last_ratio = math.inf, 1.0
         for iteration in range(self.max_iterations + 1):
             c, A = self._constraints(q)
             gradient = self.K @ q
@@ -261,9 +261,12 @@ class ElastostaticSolver:
             q[self.free] += step
             largest = _largest(step)
             # Linear convergence (the neglected geometric stiffness): at the observed rate
-            # the error left after this step is about step * rate / (1 - rate).
-            # No rate before the second step: the first one alone settles nothing.
-            rate = largest / previous if math.isfinite(previous) else 1.0
+            # the error left after this step is about step * rate / (1 - rate). The rate is
+            # the larger of the last two step ratios: one ratio underrates a slow mode that
+            # a large first step hid (warm starts near a loaded equilibrium stopped 1e-13 m
+            # short); before the third step nothing is settled.
+            ratio = largest / previous if math.isfinite(previous) else 1.0
+            rate, last_ratio = max(ratio, last_ratio), ratio
             previous = largest
             settled = rate < 0.5 and largest * rate / (1.0 - rate) < STEP_TOLERANCE
             if _largest(q[self._spring_rotations]) > MAX_SPRING_ROTATION:
