@@ -36,8 +36,9 @@ EFFECT_HEADER = (
 #: What the full model is, per closure (the section's first paragraph).
 CLOSURE_TEXT = {
     "elastic": "Full model: the unloaded elastostatic equilibrium (VJM model, `--closure elastic`). Where the rigid loops close "
-    "it is the rigid closure; where they cannot (axis and revolute tilts, unequal bars or short sides) the mechanism closes "
-    "by deforming, and the rigid closure residual column says by how much the rigid loops miss.",
+    "it is the rigid closure; where they cannot (the rows with a rigid closure residual well above 1e-9 mm: tilts that "
+    "take an axis out of its leg's plane, unequal bars or short sides) the mechanism closes by deforming, and that column "
+    "says by how much the rigid loops miss.",
     "rigid": "Full model: the rigid closure (`--closure rigid`): where the loops cannot close, a least-squares compromise whose "
     "answer depends on the solver's weights (see the elastostatic model for the physical one).",
 }
