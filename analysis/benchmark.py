@@ -524,6 +524,37 @@ def format_table(result: dict) -> str:
     return "\n".join(lines)
 
 
+def closures_in_cpu_time(geometries: int, repeat: int, seed: int = 0) -> dict:
+    """The rigid and elastostatic closure rows (tilts and offsets, the same geometries and
+    postures as :func:`run`) in CPU time of this process (``time.process_time``, best of
+    ``repeat``): on cores shared with other jobs the wall clock measures the scheduler."""
+    rng = np.random.default_rng(seed)
+    random_geometries(rng, geometries, errors=False)  # the six-parameter set run() draws first
+    cases = _cases(random_geometries(rng, geometries, errors=True))
+    models = [(ElastostaticModel(solver.omodel.geometry), rhos) for solver, rhos in cases]
+
+    def best(solve_all) -> float:
+        times = []
+        for _ in range(repeat):
+            t0 = time.process_time()
+            solve_all()
+            times.append(time.process_time() - t0)
+        return min(times)
+
+    results = [(model, model.solve(rho)) for model, rhos in models for rho in rhos]
+    rigid = best(lambda: [solver.solve(rho) for solver, rhos in cases for rho in rhos])
+    elastic = best(lambda: [model.solve(rho) for model, rhos in models for rho in rhos])
+    stiffness = best(lambda: [model.stiffness(result) for model, result in results])
+    n = len(results)
+    return {
+        "rigid_solves_per_s": n / rigid,
+        "elastostatic_solves_per_s": n / elastic,
+        "elastostatic_over_rigid_time": elastic / rigid,
+        "elastostatic_iterations": float(np.mean([r.equilibrium.iterations for _, r in results])),
+        "stiffness_ms_per_posture": 1e3 * stiffness / n,
+    }
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0], formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     parser.add_argument("--geometries", type=int, default=20, help="random geometries per timed case")
@@ -534,9 +565,27 @@ def main(argv=None) -> int:
     parser.add_argument(
         "--report", choices=("default", "quick", "none"), default="default", help="time orthoglide report with these settings"
     )
+    parser.add_argument(
+        "--closures-cpu-time",
+        action="store_true",
+        help="only the rigid and elastostatic closure rows and the stiffness matrix, in CPU time of this process",
+    )
     args = parser.parse_args(argv)
     if args.trials < 1 or args.geometries < 1 or args.repeat < 1:
         parser.error("--trials, --geometries and --repeat must be at least 1")
+    if args.closures_cpu_time:
+        cpu = closures_in_cpu_time(args.geometries, args.repeat, args.seed)
+        if args.json:
+            print(json.dumps(cpu))
+        else:
+            print(
+                f"CPU time, {args.geometries} geometries with tilts and offsets x {len(POSTURES)} postures: "
+                f"rigid closure {cpu['rigid_solves_per_s']:.0f} solves/s; elastostatic closure "
+                f"{cpu['elastostatic_solves_per_s']:.0f} solves/s ({cpu['elastostatic_iterations']:.2f} iterations, "
+                f"{cpu['elastostatic_over_rigid_time']:.2f}x the rigid time); stiffness matrix "
+                f"{cpu['stiffness_ms_per_posture']:.3f} ms/posture"
+            )
+        return 0
     result = run(args.geometries, args.repeat, args.seed, quiet=args.json, trials=args.trials, report=args.report)
     if args.json:
         print(json.dumps(result))

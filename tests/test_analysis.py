@@ -74,3 +74,21 @@ def test_benchmark_run(tmp_path):
     assert all(v > 0 for v in values.values())
     table = benchmark.format_table(result)
     assert all(r["what"] in table for r in result["rows"])
+
+
+def test_benchmark_closures_in_cpu_time(capsys):
+    # The same geometries as run(): the iteration count matches the wall-clock row's.
+    cpu = benchmark.closures_in_cpu_time(geometries=2, repeat=1)
+    wall = benchmark.time_elastostatic(benchmark._cases(_error_geometries(2)), 1)
+    assert cpu["elastostatic_iterations"] == wall["iterations"]
+    assert all(v > 0 for v in cpu.values())
+    assert benchmark.main(["--closures-cpu-time", "--geometries", "1", "--repeat", "1"]) == 0
+    assert "elastostatic closure" in capsys.readouterr().out
+
+
+def _error_geometries(n):
+    import numpy as np
+
+    rng = np.random.default_rng(0)
+    benchmark.random_geometries(rng, n, errors=False)
+    return benchmark.random_geometries(rng, n, errors=True)
