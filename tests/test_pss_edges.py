@@ -33,19 +33,20 @@ def test_batched_inverse_kinematics_equals_point_by_point(rng):
 
 
 def test_out_of_range_error_names_each_value_its_limit_the_excess_and_the_posture():
-    rho = np.full((3, 3), PROTOTYPE.L)
+    rho = np.full((4, 3), PROTOTYPE.L)
     rho[1, 1] = HI + 1e-3  # posture 2: y 1 mm above the upper limit
     rho[1, 0] = LO - 2e-3  # and x 2 mm below the lower one
     rho[2, 2] = HI + 5e-3  # posture 3 is bad too, but the first bad posture is named
     with pytest.raises(ActuatorRangeError) as info:
         PSS.check_actuators(rho)
     msg = str(info.value)
-    assert f"rho_x = {(LO - 2e-3) * 1e3:.6f} mm is below the lower limit {LO * 1e3:.6f} mm by 2 mm" in msg
-    assert f"rho_y = {(HI + 1e-3) * 1e3:.6f} mm is above the upper limit {HI * 1e3:.6f} mm by 1 mm" in msg
+    x_low = f"rho_x = {(LO - 2e-3) * 1e3:.6f} mm is below the lower limit {LO * 1e3:.6f} mm by 2 mm"
+    y_high = f"rho_y = {(HI + 1e-3) * 1e3:.6f} mm is above the upper limit {HI * 1e3:.6f} mm by 1 mm"
+    assert msg.startswith(f"{x_low}; {y_high} (outside the limits")
     assert "rho_z" not in msg  # z of posture 2 is in range
     assert f"[{LO * 1e3:.3f}, {HI * 1e3:.3f}] mm" in msg
     assert f"L {PROTOTYPE.rho_min * 1e3:+.1f} / {PROTOTYPE.rho_max * 1e3:+.1f} mm" in msg
-    assert msg.endswith("; posture 2 of 3)")
+    assert msg.endswith("; posture 2 of 4)")
     assert info.value.rho_m is not None and np.array_equal(info.value.rho_m, rho)
 
 
@@ -95,3 +96,59 @@ def test_the_other_assembly_mode_is_found_outside_the_actuator_limits():
             d[i] -= a[i]
             assert np.linalg.norm(d) == pytest.approx(PSS.leg_lengths[i], abs=1e-12)
     assert np.linalg.norm(other - ours) > 0.1
+
+
+def test_an_unreachable_tcp_in_a_batch_is_named_in_mm():
+    bad = np.array([1.234567e-4, 0.0, 0.5])  # 500 mm up: beyond the x and y legs
+    with pytest.raises(UnreachableError) as info:
+        PSS.inverse_kinematics(np.stack([np.zeros(3), bad, np.zeros(3)]))
+    assert str(info.value) == "TCP position(s) out of reach of a leg: [0.123457, 0.0, 500.0] mm"
+
+
+def test_a_zero_carriage_coordinate_is_refused_by_name_in_both_paths():
+    rho = np.array([PROTOTYPE.L, -PSS.drho[1], PROTOTYPE.L])  # rho_y + drho_y = 0
+    message = "a carriage coordinate rho_i + drho_i is zero: eq. (4) is singular there"
+    for value in (rho, np.stack([np.full(3, PROTOTYPE.L), rho])):
+        with pytest.raises(UnreachableError) as info:
+            PSS.direct_kinematics(value, check_limits=False)
+        assert str(info.value) == message
+
+
+def test_a_single_unassembled_posture_names_its_carriage_coordinates_in_mm():
+    rho = np.full(3, 2.0 * PROTOTYPE.L)
+    a_mm = [round((2.0 * PROTOTYPE.L + d) * 1e3, 6) for d in PSS.drho]
+    with pytest.raises(UnreachableError) as info:
+        PSS.direct_kinematics(rho, check_limits=False)
+    assert str(info.value) == f"actuator values with no assembly: {a_mm} mm (with offsets)"
+
+
+def test_assembles_flags_each_posture_of_a_mixed_batch():
+    rows = np.stack(
+        [
+            np.full(3, PROTOTYPE.L),  # Zero: assembles
+            [PROTOTYPE.L, np.nan, PROTOTYPE.L],  # not finite
+            [PROTOTYPE.L, PROTOTYPE.L, -PSS.drho[2]],  # carriage z at zero (with the offset)
+            np.full(3, 2.0 * PROTOTYPE.L),  # spheres apart: no assembly
+            np.full(3, LO - 0.01),  # below the limits, but assembles (limits not checked)
+        ]
+    )
+    assert PSS.assembles(rows).tolist() == [True, False, False, False, True]
+    assert PSS.assembles(rows[1]).shape == () and not PSS.assembles(rows[1])
+    with pytest.raises(ValueError, match=r"^rho must have shape"):
+        PSS.assembles(np.zeros(2))
+
+
+def test_the_singularity_guard_of_eq_5_scales_with_L_cubed():
+    # p = 0 and carriage coordinates (L, L, eps): the eq. (5) matrix is diag(-a), det = -L^2 eps.
+    L = PROTOTYPE.L
+    for ratio, singular in ((2e-9, False), (0.5e-9, True)):  # |det| / L^3 against 1e-9
+        a = np.array([L, L, ratio * L])
+        rho = a - np.asarray(PSS.drho)
+        if singular:
+            with pytest.raises(UnreachableError, match="^singular posture: the eq. \\(5\\) matrix is not invertible$"):
+                PSS.jacobians(np.zeros(3), rho)
+        else:
+            J_rho, _ = PSS.jacobians(np.zeros(3), rho)
+            np.testing.assert_allclose(J_rho, np.eye(3), rtol=1e-12)  # M = diag(-a): J_rho = M^-1 diag(-a)
+    with pytest.raises(ValueError, match=r"^p must have shape"):
+        PSS.jacobians(np.zeros(2), np.zeros(3))
