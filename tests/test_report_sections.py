@@ -134,15 +134,23 @@ def test_validation_section_elastic_by_default(context, tmp_path):
     assert "axis_offset_x_a" in closing and "axis_tilt_x_a" not in closing
 
 
-def test_sensitivity_section_against_finite_differences_and_sampled_noise(context, tmp_path, rng):
-    s = sensitivity.section(context, TINY)
+@pytest.mark.parametrize("closure", ["elastic", "rigid"])
+def test_sensitivity_section_against_finite_differences_and_sampled_noise(context, tmp_path, rng, closure):
+    from orthoglide_pin.study.elastic_sensitivity import ElasticReadingSensitivity
+
+    s = sensitivity.section(context, ReportSettings(**{**TINY.__dict__, "closure": closure}))
     _check_record(s, tmp_path)
+    assert s.data["sensitivity"]["closure"] == closure and f"{closure} closure" in s.markdown.replace("elastostatic", "elastic")
     J = np.array(s.data["sensitivity"]["jacobian_mm_per_unit"])
     names = s.data["sensitivity"]["parameters"]
     step = 1e-3  # mm or deg
+
+    def readings(g):  # the closure's own readings, solved in full (no Jacobian involved)
+        return ElasticReadingSensitivity(g).readings() if closure == "elastic" else full_model_readings(g).readings
+
     for name in ("dL_y", "drho_z", "axis_tilt_x_a", "bar_diff_z"):
-        plus = full_model_readings(GEOMETRY.with_parameter(name, GEOMETRY.parameter(name) + from_boundary(name, step))).readings
-        minus = full_model_readings(GEOMETRY.with_parameter(name, GEOMETRY.parameter(name) - from_boundary(name, step))).readings
+        plus = readings(GEOMETRY.with_parameter(name, GEOMETRY.parameter(name) + from_boundary(name, step)))
+        minus = readings(GEOMETRY.with_parameter(name, GEOMETRY.parameter(name) - from_boundary(name, step)))
         np.testing.assert_allclose(J[:, names.index(name)], (plus - minus) * 1e3 / (2 * step), atol=1e-6, err_msg=name)
     six = s.data["identifiability"]["all (six)"]
     assert six["rank"] == 6

@@ -64,11 +64,21 @@ def identifiability(J_all_b: np.ndarray, names_all: tuple[str, ...], sigma_mm: f
     return rows, records, singular_values
 
 
+def _sensitivity(context: ReportContext, closure: str):
+    """The reading sensitivity of the report's machine for the closure (``elastic`` or ``rigid``)."""
+    if closure == "elastic":
+        from ...study.elastic_sensitivity import elastic_reading_sensitivity
+
+        return elastic_reading_sensitivity(context.machine)
+    return reading_sensitivity(context.machine)
+
+
 def section(context: ReportContext, settings: ReportSettings) -> Section:
     """Jacobian heat map, eq. (11) check, identifiability table and singular values."""
     geometry, sigma_mm = context.geometry, context.sigma_mm
     names_all = tuple(PARAMETERS)
-    J_all = reading_sensitivity(context.machine).jacobian(names_all)
+    closure = settings.closure
+    J_all = _sensitivity(context, closure).jacobian(names_all)
     J_all_b = scale_to_boundary_units(J_all, names_all)
     units = [parameter_unit(n) for n in names_all]
     plots.sensitivity_heatmap(J_all_b, READINGS, names_all, units, context.folder / "sensitivity.png")
@@ -83,9 +93,13 @@ def section(context: ReportContext, settings: ReportSettings) -> Section:
         "smallest singular value",
         f"largest std for sigma {sigma_mm:g} mm [mm or deg]",
     )
+    how = (
+        "elastostatic closure: implicit function theorem through the KKT conditions of the minimum-energy equilibrium"
+        if closure == "elastic"
+        else "rigid closure: implicit function theorem through the loop closures, virtual joints for the parameters"
+    )
     blocks = [
-        "Exact reading Jacobian of the full model (implicit function theorem through the loop closures, "
-        f"virtual joints for the parameters). For the six parameters it differs from eq. (11) by "
+        f"Exact reading Jacobian of the full model ({how}). For the six parameters it differs from eq. (11) by "
         f"{eq11_difference:.2g} (eq. 11 is the linearisation at the nominal geometry).",
         md.image("sensitivity.png", "Sensitivity of the twelve readings to every geometric parameter [mm per mm or per deg]"),
         md.table(header, rows),
@@ -100,6 +114,7 @@ def section(context: ReportContext, settings: ReportSettings) -> Section:
         )
     data = {
         "sensitivity": {
+            "closure": closure,
             "readings": list(READINGS),
             "parameters": list(names_all),
             "units": units,
