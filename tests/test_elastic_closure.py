@@ -104,3 +104,34 @@ def _tcp(solver, q):
     data = solver.omodel.model.createData()
     pin.framesForwardKinematics(solver.omodel.model, data, np.asarray(q))
     return data.oMf[solver.omodel.frame_id("tcp")].translation
+
+
+def _guess_at(model, geometry, rho, p):
+    """A VJM configuration (springs at zero) whose legs point at the TCP ``p``: the warm-start
+    formulas of the PSS solution (machine/vjm.initial_guess) for any TCP, e.g. the other assembly mode's."""
+    vjm = model.vjm
+    q = np.zeros(model.model.nq)
+    for i, leg in enumerate("xyz"):
+        a = float(rho[i]) + geometry.drho[i]
+        vx, va, vb = p[i] - a, p[(i + 1) % 3], p[(i + 2) % 3]
+        phi = math.asin(vb / math.sqrt(vx * vx + va * va + vb * vb))
+        theta = math.atan2(-va, -vx)
+        values = {"actuator": float(rho[i]) - geometry.L, "carriage_revolute": theta, "pa1": phi, "pa3": phi, "pa2": -phi, "pa4": -phi}
+        values["platform_revolute"] = -theta
+        for joint, value in values.items():
+            q[vjm.v(f"{leg}_{joint}")] = value
+    return q
+
+
+def test_a_start_in_the_other_assembly_mode_is_refused(prototype):
+    from orthoglide_pin.machine.closure import AssemblyModeError
+    from orthoglide_pin.machine.pss import PSSModel
+
+    elastic = closure_solver(prototype, "elastic")
+    rho = commanded_actuators(PROTOTYPE, "XMax")
+    ours, other = PSSModel.from_geometry(PROTOTYPE).assembly_modes(rho)
+    model = prototype.elastostatics
+    near = elastic.solve(rho, q0=_guess_at(model, PROTOTYPE, rho, ours))  # our mode: accepted
+    assert near.exact and np.linalg.norm(_tcp(elastic, near.q) - ours) < 1e-12
+    with pytest.raises(AssemblyModeError, match="other assembly mode"):
+        elastic.solve(rho, q0=_guess_at(model, PROTOTYPE, rho, other))
