@@ -493,13 +493,15 @@ class MeshcatServer:
 
     Args:
         host: Interface the web server listens on (default 127.0.0.1: this machine only).
+        process: A server already started by :func:`start_server_process` (it boots
+            while the caller computes); this object then owns it.
 
     Raises:
         OrthoglideError: the server did not start.
     """
 
-    def __init__(self, host: str = "127.0.0.1") -> None:
-        self.process = _start_server_process(host)
+    def __init__(self, host: str = "127.0.0.1", process: subprocess.Popen | None = None) -> None:
+        self.process = _start_server_process(host) if process is None else process
         try:
             zmq_url, self.web_url = _server_urls(self.process)
             # meshcat prints its URL on connecting; callers print it when the user needs it.
@@ -537,6 +539,22 @@ def _die_with_parent(parent: int):
             os._exit(1)
 
     return preexec
+
+
+def start_server_process(host: str = "127.0.0.1") -> subprocess.Popen:
+    """Start a meshcat server without waiting for it (hand it to :class:`MeshcatServer`).
+
+    Stop it with :func:`stop_server_process` if it is never handed over.
+
+    Raises:
+        OrthoglideError: the server process could not be started.
+    """
+    return _start_server_process(host)
+
+
+def stop_server_process(process: subprocess.Popen) -> None:
+    """Terminate a server process and wait for it (nothing happens if it has ended)."""
+    _stop(process)
 
 
 def _start_server_process(host: str) -> subprocess.Popen:

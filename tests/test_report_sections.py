@@ -252,3 +252,31 @@ def test_viewer_section_is_left_out_without_the_viewer_and_writes_a_page_with_it
     page = (tmp_path / "postures.html").read_text()
     assert page.lstrip().lower().startswith("<!doctype html") or "<html" in page[:500].lower()
     assert "meshcat" in page.lower()
+
+
+def _meshcat_children() -> list:
+    import psutil
+
+    return [c for c in psutil.Process().children(recursive=True) if "meshcat" in " ".join(c.cmdline())]
+
+
+def test_the_viewer_section_takes_over_the_server_the_report_started_early(tmp_path):
+    from orthoglide_pin.report.report import _early_meshcat_server
+
+    with _early_meshcat_server(QUICK) as none:  # no viewer: no server
+        assert none is None and _meshcat_children() == []
+    with _early_meshcat_server(ReportSettings(viewer=True)) as process:
+        context = ReportContext(GEOMETRY, 0.01, tmp_path, meshcat_process=process)
+        viewer.section(context, ReportSettings(viewer=True))
+        assert process.poll() is not None  # the section used this server and stopped it
+        assert _meshcat_children() == []  # and started no other
+    assert (tmp_path / "postures.html").is_file()
+
+
+def test_the_early_server_is_stopped_when_a_section_fails():
+    from orthoglide_pin.report.report import _early_meshcat_server
+
+    with pytest.raises(RuntimeError), _early_meshcat_server(ReportSettings(viewer=True)) as process:
+        assert process.poll() is None
+        raise RuntimeError("a section failed")
+    assert process.wait(timeout=10) is not None and _meshcat_children() == []

@@ -13,6 +13,7 @@ is complete.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import sys
 import time
@@ -162,8 +163,9 @@ def report_markdown(context: ReportContext, done: list[tuple[str, Section]]) -> 
 
 def _build(folder: Path, geometry: Geometry, sigma_mm: float, settings: ReportSettings, source: str, stream) -> None:
     begin, cpu_begin = time.perf_counter(), time.process_time()
-    context = ReportContext(geometry=geometry, sigma_mm=sigma_mm, folder=folder, geometry_source=source)
-    done = build_sections(context, settings, stream=stream)
+    with _early_meshcat_server(settings) as server:
+        context = ReportContext(geometry=geometry, sigma_mm=sigma_mm, folder=folder, geometry_source=source, meshcat_process=server)
+        done = build_sections(context, settings, stream=stream)
     start = time.perf_counter()
     text = report_markdown(context, done)
     (folder / "report.json").write_text(
@@ -177,6 +179,22 @@ def _build(folder: Path, geometry: Geometry, sigma_mm: float, settings: ReportSe
         file=stream if stream is not None else sys.stderr,
         flush=True,
     )
+
+
+@contextlib.contextmanager
+def _early_meshcat_server(settings: ReportSettings):
+    """The viewer section's meshcat server, started now: it boots (about 0.7 s of waiting)
+    while the other sections compute, and is stopped at the end whatever happens."""
+    if not settings.viewer:
+        yield None
+        return
+    from ..viewer import start_server_process, stop_server_process
+
+    process = start_server_process()
+    try:
+        yield process
+    finally:
+        stop_server_process(process)
 
 
 def _json_default(value):

@@ -63,6 +63,7 @@ class ReportContext:
     sigma_mm: float
     folder: Path
     geometry_source: str = "built-in prototype"
+    meshcat_process: Any = None  # a meshcat server started early for the viewer section, or None
 
     @cached_property
     def machine(self) -> Machine:
