@@ -84,6 +84,22 @@ def test_postures_section_tcp_equals_the_pss_model_and_rho_the_commands(context,
         np.testing.assert_allclose(r["tcp_mm"], pss.direct_kinematics(rho) * 1e3, atol=1e-9)
         assert r["closure_residual_mm"] < 1e-9
     assert s.markdown.count("\n| ") == 1 + len(POSTURES)
+    assert s.data["postures_closure"] == "elastic" and "elastostatic closure" in s.markdown
+
+
+def test_postures_section_closes_an_over_constrained_machine_by_the_chosen_closure(tmp_path):
+    tilted = GEOMETRY.with_parameter("axis_tilt_x_a", from_boundary("axis_tilt_x_a", 0.1))  # 0.1 deg out of the leg plane
+    context = ReportContext(tilted, 0.01, tmp_path)
+    by = {c: postures.section(context, ReportSettings(**{**TINY.__dict__, "closure": c})) for c in ("elastic", "rigid")}
+    for closure, s in by.items():
+        assert s.data["postures_closure"] == closure
+    elastic, rigid = (by[c].data["postures"] for c in ("elastic", "rigid"))
+    model = context.machine.elastostatics  # the equilibrium itself, solved here from the commands
+    for e, r in zip(elastic, rigid):
+        assert e["exact_closure"] and e["closure_residual_mm"] < 1e-9  # closed by deforming
+        assert not r["exact_closure"] and r["closure_residual_mm"] > 1e-3  # least squares
+        rho = commanded_actuators(tilted, e["name"])
+        np.testing.assert_allclose(e["tcp_mm"], model.solve(rho).tcp * 1e3, atol=1e-9)
 
 
 def test_validation_section_reading_changes_follow_the_implicit_jacobian(context, tmp_path):

@@ -26,11 +26,22 @@ def _mm(x) -> list[float]:
     return [float(v) * 1e3 for v in np.atleast_1d(x)]
 
 
+def _solutions(context: ReportContext, closure: str) -> list:
+    """The seven postures solved by the report's closure (elastic: the unloaded equilibrium)."""
+    if closure == "rigid":
+        return context.machine.postures()
+    from ...machine.elastic_closure import closure_solver
+    from ...machine.postures import POSTURES, solve_postures
+
+    return solve_postures(context.geometry, POSTURES, closure_solver(context.machine, closure))
+
+
 def section(context: ReportContext, settings: ReportSettings) -> Section:
     """Actuator values, TCP of both models and closure evidence for each posture."""
     pss = context.machine.pss
     rows, records = [], []
-    for sol in context.machine.postures():
+    closure = settings.closure
+    for sol in _solutions(context, closure):
         p_pss = pss.direct_kinematics(sol.rho)
         diff = float(np.linalg.norm(sol.tcp - p_pss)) * 1e3
         # positions to 1e-6 mm in the table (the JSON keeps every digit)
@@ -48,9 +59,16 @@ def section(context: ReportContext, settings: ReportSettings) -> Section:
                 "iterations": sol.closure.iterations,
             }
         )
+    how = (
+        "the elastostatic closure (the unloaded minimum-energy equilibrium: where the rigid loops cannot close, they close by "
+        "deforming the springs)"
+        if closure == "elastic"
+        else "the rigid closure (least squares where the loops cannot close)"
+    )
     text = md.join(
-        "Actuator values commanded by the nominal geometry (what the control software sends); loops solved with this geometry.",
+        f"Actuator values commanded by the nominal geometry (what the control software sends); loops solved with this geometry by {how}.",
         md.table(HEADER, rows),
     )
     where = report_geometry(context, ", commanded with its nominal geometry's inverse kinematics")
-    return Section("The seven postures: full model and PSS model", text, {"postures": records}, geometry=where)
+    data = {"postures": records, "postures_closure": closure}
+    return Section("The seven postures: full model and PSS model", text, data, geometry=where)
