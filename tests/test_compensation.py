@@ -139,3 +139,31 @@ def test_accuracy_command(capsys, tmp_path):
     assert code == 0 and f"max {data['max_mm']:.4g} mm" in out, err
     code, _, err = run(capsys, "accuracy", "--actual", actual, "--plot", plot)
     assert code == 1 and "refusing to overwrite" in err
+
+
+def test_elastic_compensation_puts_the_equilibrium_tcp_on_the_target():
+    """The tilts over-constrain TILTED: the rigid and elastic closures put its TCP apart."""
+    from orthoglide_pin.study.compensation import _elastic_tcp_jacobian
+
+    machine = Machine(TILTED)
+    model = machine.elastostatics  # the equilibrium, solved here directly from the commands
+    for target in (np.zeros(3), np.array([0.03, -0.04, 0.05])):
+        elastic = compensate(machine, target, closure="elastic")
+        np.testing.assert_allclose(model.solve(elastic.rho).tcp, target, rtol=0, atol=1e-12)
+        rigid = compensate(machine, target)
+        assert np.max(np.abs(elastic.rho - rigid.rho)) > 1e-6  # the closure matters here
+    # the Newton Jacobian against central differences of equilibria
+    from orthoglide_pin.machine.elastic_closure import closure_solver
+
+    solver, rho, h = closure_solver(machine, "elastic"), elastic.rho, 1e-6
+    q = solver.solve(rho, allow_out_of_range=True).q
+    J = _elastic_tcp_jacobian(solver, q)
+    for k in range(3):
+        e = np.eye(3)[k] * h
+        fd = (model.solve(rho + e).tcp - model.solve(rho - e).tcp) / (2 * h)
+        np.testing.assert_allclose(J[:, k], fd, atol=1e-8)
+
+
+def test_an_over_constrained_machine_against_itself_has_no_elastic_error():
+    result = accuracy_map(Machine(TILTED), Machine(TILTED), 3, closure="elastic")
+    assert result.max < 1e-11

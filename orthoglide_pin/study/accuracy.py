@@ -74,18 +74,22 @@ class AccuracyMap(NamedTuple):
         }
 
 
-def accuracy_map(actual: Machine, model: Machine, n: int = 7) -> AccuracyMap:
+def accuracy_map(actual: Machine, model: Machine, n: int = 7, closure: str = "rigid") -> AccuracyMap:
     """TCP error of ``actual`` commanded with ``model`` over an ``n^3`` grid of targets.
 
     Targets the model cannot reach within its actuator limits are skipped (listed in
-    ``outside``).
+    ``outside``). ``closure`` (``"rigid"`` or ``"elastic"``) closes both machines' loops:
+    the controller's inverse kinematics and the actual machine's TCP.
     """
+    from ..machine.elastic_closure import closure_solver
+
     grid = workspace_grid(model, n)
     inside = reachable(model, grid)
-    data = actual.model.createData()
+    solver = closure_solver(actual, closure)
+    data = solver.model.createData()
     targets, errors = grid[inside], []
     for target in targets:
-        rho = compensate(model, target).rho
-        closure = actual.solver.solve(rho, allow_out_of_range=True)
-        errors.append(tcp_position(actual.omodel, data, closure.q) - target)
+        rho = compensate(model, target, closure=closure).rho
+        result = solver.solve(rho, allow_out_of_range=True)
+        errors.append(tcp_position(solver.omodel, data, result.q) - target)
     return AccuracyMap(np.unique(grid[:, 0]), targets, np.array(errors).reshape(-1, 3), grid[~inside])

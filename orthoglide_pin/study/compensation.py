@@ -79,27 +79,37 @@ def check_reachable(machine: Machine, target: np.ndarray, label: str = "target")
         raise WorkspaceError(f"{label} {_mm(target)} mm is outside the workspace: {_limits_text(machine, exc.rho_m)}") from None
 
 
-def compensate(machine: Machine, target: np.ndarray, label: str = "target") -> Compensation:
+def compensate(machine: Machine, target: np.ndarray, label: str = "target", closure: str = "rigid") -> Compensation:
     """Commands that put ``machine``'s full-model TCP on ``target`` [m].
+
+    Args:
+        machine: The controller's model of the machine.
+        target: Target TCP [m].
+        label: Name of the target in error messages.
+        closure: ``"rigid"`` (least squares where the loops cannot close) or ``"elastic"``
+            (the unloaded elastostatic equilibrium; its TCP Jacobian along the actuators
+            from the implicit function theorem through the KKT conditions).
 
     Raises:
         WorkspaceError: the target is unreachable or needs commands beyond the limits.
         CompensationError: Newton's method did not converge.
     """
+    from ..machine.elastic_closure import closure_solver
+
     target = _point(target, label)
     rho = check_reachable(machine, target, label)
-    solver, omodel = machine.solver, machine.omodel
-    data = solver.model.createData()
-    motors = motor_directions(solver)
+    solver = closure_solver(machine, closure)
+    omodel, data = solver.omodel, solver.model.createData()
+    jacobian = _elastic_tcp_jacobian if closure == "elastic" else _rigid_tcp_jacobian
     for iteration in range(MAX_ITERATIONS + 1):
-        closure = solver.solve(rho, allow_out_of_range=True)
-        error = tcp_position(omodel, data, closure.q) - target
+        result = solver.solve(rho, allow_out_of_range=True)
+        error = tcp_position(omodel, data, result.q) - target
         if math.sqrt(float(error @ error)) < TCP_TOLERANCE:
             break
         if iteration == MAX_ITERATIONS:
             raise CompensationError(f"{label} {_mm(target)} mm: Newton on the actuators left {np.linalg.norm(error) * 1e3:.3g} mm")
-        J = frame_sensitivity(solver, closure.q, ["tcp"], motors)[0, :3]
-        rho = rho - np.linalg.solve(J, error)
+        rho = rho - np.linalg.solve(jacobian(solver, result.q), error)
+    closure_result = result
     try:
         machine.pss.check_actuators(rho)
     except ActuatorRangeError as exc:
@@ -107,7 +117,22 @@ def compensate(machine: Machine, target: np.ndarray, label: str = "target") -> C
     rho_nominal = machine.nominal_pss.inverse_kinematics(target, check_limits=False)
     nominal = solver.solve(rho_nominal, allow_out_of_range=True)
     nominal_error = float(np.linalg.norm(tcp_position(omodel, data, nominal.q) - target))
-    return Compensation(target, rho, rho_nominal, float(np.linalg.norm(error)), nominal_error, iteration, closure.exact)
+    return Compensation(target, rho, rho_nominal, float(np.linalg.norm(error)), nominal_error, iteration, closure_result.exact)
+
+
+def _rigid_tcp_jacobian(solver, q: np.ndarray) -> np.ndarray:
+    """d(TCP)/d(rho) of the rigid closure at ``q`` (implicit function theorem through the loops) [m/m]."""
+    return frame_sensitivity(solver, q, ["tcp"], motor_directions(solver))[0, :3]
+
+
+def _elastic_tcp_jacobian(solver, q: np.ndarray) -> np.ndarray:
+    """d(TCP)/d(rho) of the elastostatic equilibrium the solver found last [m/m]."""
+    import pinocchio as pin
+
+    model = solver.elastostatics
+    dq, _ = model.solver.sensitivity(solver.last.equilibrium)  # one column per actuator (x, y, z)
+    J = pin.computeFrameJacobian(model.model, model.data, np.asarray(q), model.frame_id("tcp"), pin.LOCAL_WORLD_ALIGNED)
+    return np.reshape(J, (6, model.model.nv))[:3] @ dq
 
 
 def workspace_grid(machine: Machine, n: int) -> np.ndarray:

@@ -53,6 +53,13 @@ def section(context: ReportContext, settings: ReportSettings) -> Section:
             "Noise-free, the twelve-parameter calibration recovers the machine (what is left is the fit's tolerance); with "
             "gauge noise, twelve parameters from twelve readings amplify it, and the six parameters alone cannot absorb the tilts."
         ),
+        md.text(
+            "This section uses the rigid closure whatever the report's closure. The tilts a over-constrain the machine; under "
+            "the elastostatic closure (the physical answer) they are nearly unidentifiable from these twelve readings (for the "
+            "prototype the smallest singular values of the twelve-parameter Jacobian drop about 500-fold: docs/elastostatics.md), "
+            "because the rigid closure's least-squares compromise gives the readings a sensitivity the machine does not have. "
+            "A twelve-parameter calibration of the real machine needs more readings (orthoglide design)."
+        ),
     )
     data = {
         "calibration_accuracy": {
@@ -61,6 +68,7 @@ def section(context: ReportContext, settings: ReportSettings) -> Section:
                 "dL_mm": list(EXAMPLE_DL_MM),
                 "axis_tilt_deg": [list(p) for p in EXAMPLE_TILTS_DEG],
             },
+            "closure": "rigid",
             "sigma_mm": context.sigma_mm,
             "seed": settings.seed,
             "grid_points_per_axis": grid,
