@@ -84,13 +84,23 @@ def test_compensate_command_csv_and_json(capsys, tmp_path):
     targets = tmp_path / "t.csv"
     targets.write_text("# two targets\nx_mm,y_mm,z_mm\n" + "\n".join(",".join(f"{v * 1e3:g}" for v in t) for t in TARGETS[:2]) + "\n")
     out_file = tmp_path / "commands.csv"
+    from orthoglide_pin.machine.elastostatics import ElastostaticModel
+
+    code, out, err = run(capsys, "compensate", "--geometry", geometry, "--targets", targets, "--closure", "rigid", "--json")
+    assert code == 0, err
+    rigid = json.loads(out)
+    assert rigid["closure"] == "rigid"
+    for row, target in zip(rigid["targets"], TARGETS):
+        np.testing.assert_allclose(true_tcp(TILTED, np.array(row["rho_mm"]) * 1e-3), target, atol=1e-12)
     code, out, err = run(capsys, "compensate", "--geometry", geometry, "--targets", targets, "--out", out_file, "--json")
     assert code == 0, err
     data = json.loads(out)
-    assert data["units"] == "mm" and len(data["targets"]) == 2
+    assert data["units"] == "mm" and len(data["targets"]) == 2 and data["closure"] == "elastic"  # the default
+    equilibrium = ElastostaticModel(TILTED)  # a fresh model, not the Machine's
     for row, target in zip(data["targets"], TARGETS):
         assert set(row) >= {"target_mm", "rho_mm", "rho_nominal_mm", "tcp_error_mm"}
-        np.testing.assert_allclose(true_tcp(TILTED, np.array(row["rho_mm"]) * 1e-3), target, atol=1e-12)
+        np.testing.assert_allclose(equilibrium.solve(np.array(row["rho_mm"]) * 1e-3).tcp, target, atol=1e-12)
+    assert "elastic closure" in out_file.read_text().splitlines()[0]
     lines = [line for line in out_file.read_text().splitlines() if not line.startswith("#")]
     assert lines[0].split(",")[:7] == ["x_mm", "y_mm", "z_mm", "rho_x_mm", "rho_y_mm", "rho_z_mm", "rho_nominal_x_mm"]
     np.testing.assert_allclose([float(v) for v in lines[2].split(",")[3:6]], data["targets"][1]["rho_mm"], rtol=0, atol=1e-12)
@@ -130,7 +140,7 @@ def test_accuracy_command(capsys, tmp_path):
     code, out, err = run(capsys, "accuracy", "--actual", actual, "--model", six, "--grid", 3, "--json", "--plot", plot)
     assert code == 0, err
     data = json.loads(out)
-    assert data["units"] == "mm" and set(data) >= {"max_mm", "rms_mm", "per_axis_max_mm", "grid"}
+    assert data["units"] == "mm" and set(data) >= {"max_mm", "rms_mm", "per_axis_max_mm", "grid"} and data["closure"] == "elastic"
     assert 0.05 < data["max_mm"] and max(data["per_axis_max_mm"]) <= data["max_mm"] + 1e-12
     assert plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     code, out, err = run(capsys, "accuracy", "--actual", actual, "--model", actual, "--grid", 3, "--json")

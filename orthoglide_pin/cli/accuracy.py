@@ -7,6 +7,7 @@ import json
 from pathlib import Path
 
 from ..errors import OrthoglideError
+from .common import add_closure
 
 
 def add_parser(subparsers) -> None:
@@ -14,6 +15,7 @@ def add_parser(subparsers) -> None:
     parser = subparsers.add_parser("accuracy", help="TCP error map of a machine commanded with another geometry's model")
     parser.add_argument("--actual", metavar="ACTUAL.yaml", help="geometry of the machine (default: the built-in prototype)")
     parser.add_argument("--model", metavar="MODEL.yaml", help="geometry the controller uses (default: the built-in prototype)")
+    add_closure(parser, "both machines' loops (the controller's inverse kinematics and the machine's TCP)")
     parser.add_argument("--grid", type=int, default=7, metavar="N", help="N^3 targets on the cube [rho_min, rho_max]^3 (default 7)")
     parser.add_argument("--plot", metavar="FILE.png", help="write a picture of the map (slices of |error|; default: none)")
     parser.add_argument("--force", action="store_true", help="overwrite an existing --plot file")
@@ -31,16 +33,16 @@ def run(args: argparse.Namespace) -> int:
     actual_name, model_name = args.actual or "built-in prototype", args.model or "built-in prototype"
     actual = Machine(load_geometry(args.actual) if args.actual else PROTOTYPE)
     model = Machine(load_geometry(args.model) if args.model else PROTOTYPE)
-    result = accuracy_map(actual, model, args.grid)
+    result = accuracy_map(actual, model, args.grid, args.closure)
     if args.plot:
         from ..report.accuracy_plot import accuracy_slices
 
         accuracy_slices(result, f"machine {actual_name}, controller model {model_name}", args.plot)
-    report = {**result.to_json(), "actual": actual_name, "model": model_name, "plot": args.plot}
+    report = {**result.to_json(), "actual": actual_name, "model": model_name, "closure": args.closure, "plot": args.plot}
     if args.json:
         print(json.dumps(report, allow_nan=False))
         return 0
-    print(f"TCP error of the machine {actual_name} commanded with the model {model_name}")
+    print(f"TCP error of the machine {actual_name} commanded with the model {model_name} ({args.closure} closure)")
     low, high = result.axis[0] * 1e3, result.axis[-1] * 1e3
     print(
         f"{report['grid']['inside']} targets of a {args.grid}^3 grid over [{low:g}, {high:g}] mm per axis "

@@ -15,8 +15,7 @@ import json
 from typing import TYPE_CHECKING
 
 from ..errors import OrthoglideError
-from .common import add_geometry, geometry_from_args, mm
-from .postures import CLOSURES
+from .common import add_closure, add_geometry, geometry_from_args, mm
 
 if TYPE_CHECKING:
     import numpy as np
@@ -44,13 +43,7 @@ def add_parser(subparsers) -> None:
     )
     parser.add_argument("--method", choices=("linear", "nonlinear"), default="nonlinear", help="default: nonlinear")
     parser.add_argument("--model", choices=("full", "pss"), default="full", help="model fitted by the nonlinear method (default: full)")
-    parser.add_argument(
-        "--closure",
-        choices=CLOSURES,
-        default=None,
-        help="closure of the full model: elastic (the elastostatic equilibria, a readings file's gauge force as loads; default) "
-        "or rigid (least squares where the loops cannot close; gauge force not modelled)",
-    )
+    add_closure(parser, "the full model fitted", default=None, note="; elastic models a readings file's gauge force, rigid does not")
     parser.add_argument(
         "--sigma",
         type=float,

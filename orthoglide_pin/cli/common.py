@@ -13,6 +13,21 @@ if TYPE_CHECKING:
     from ..machine.geometry import Geometry
 
 
+#: The closures ``--closure`` accepts.
+CLOSURES = ("elastic", "rigid")
+
+
+def add_closure(parser: argparse.ArgumentParser, what: str = "the full model", default: str | None = "elastic", note: str = "") -> None:
+    """The ``--closure elastic|rigid`` option (elastic, the physical answer, by default)."""
+    parser.add_argument(
+        "--closure",
+        choices=CLOSURES,
+        default=default,
+        help=f"closure of {what}: elastic (the unloaded minimum-energy elastostatic equilibrium; default) or rigid "
+        f"(least squares where the loops cannot close){note}",
+    )
+
+
 def add_geometry(parser: argparse.ArgumentParser) -> None:
     """Add the ``--geometry FILE`` option."""
     parser.add_argument("--geometry", metavar="FILE", help="geometry YAML (mm, deg); default: the built-in prototype")

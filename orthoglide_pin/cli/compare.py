@@ -19,8 +19,7 @@ import argparse
 import json
 
 from ..errors import OrthoglideError
-from .common import add_geometry, geometry_from_args, wrapped
-from .postures import CLOSURES
+from .common import add_closure, add_geometry, geometry_from_args, wrapped
 
 
 def add_parser(subparsers) -> None:
@@ -31,13 +30,7 @@ def add_parser(subparsers) -> None:
     parser.add_argument("--seed", type=int, default=0, help="seed of the draws (default 0)")
     parser.add_argument("--grid", type=int, default=3, metavar="G", help="actuator grid values per axis (default 3)")
     parser.add_argument("--params", default=None, metavar="LIST", help="comma list of error parameters (default: all of them)")
-    parser.add_argument(
-        "--closure",
-        choices=CLOSURES,
-        default="elastic",
-        help="full model of the first two tables: elastic (unloaded elastostatic equilibrium, default) or rigid "
-        "(least squares); the third table shows both",
-    )
+    add_closure(parser, "the full model of the first two tables", note="; the third table shows both")
     parser.add_argument("--json", action="store_true", help="print one JSON object (lengths in mm, angles in mrad, forces in N)")
     parser.set_defaults(handler=run)
 

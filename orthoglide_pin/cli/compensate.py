@@ -7,7 +7,7 @@ import json
 from pathlib import Path
 
 from ..errors import OrthoglideError
-from .common import add_geometry, geometry_from_args, mm
+from .common import add_closure, add_geometry, geometry_from_args, mm
 
 
 def add_parser(subparsers) -> None:
@@ -24,6 +24,7 @@ def add_parser(subparsers) -> None:
         metavar="N",
         help="N^3 targets on the cube [rho_min, rho_max]^3 (those inside the workspace; this or --targets is required)",
     )
+    add_closure(parser, "the model's loops")
     parser.add_argument("--out", metavar="FILE.csv", help="write the commands as CSV (mm; default: print only)")
     parser.add_argument("--force", action="store_true", help="overwrite an existing --out file")
     parser.add_argument("--json", action="store_true", help="print one JSON object (lengths in mm)")
@@ -48,10 +49,11 @@ def run(args: argparse.Namespace) -> int:
         inside = reachable(machine, grid)
         targets, skipped = grid[inside], int((~inside).sum())
         labels = [f"grid target {k + 1}" for k in range(len(targets))]
-    results = [compensate(machine, t, label) for t, label in zip(targets, labels)]
+    results = [compensate(machine, t, label, closure=args.closure) for t, label in zip(targets, labels)]
     source = args.geometry or "built-in prototype"
     if args.out:
-        comment = f"commands by orthoglide compensate for the geometry {source} (full closed-chain model); lengths in mm"
+        model = f"full closed-chain model, {args.closure} closure"
+        comment = f"commands by orthoglide compensate for the geometry {source} ({model}); lengths in mm"
         write_commands(args.out, results, comment, force=args.force)
     if args.json:
         rows = [
@@ -66,9 +68,17 @@ def run(args: argparse.Namespace) -> int:
             }
             for r in results
         ]
-        print(json.dumps({"units": "mm", "geometry": source, "skipped_outside_workspace": skipped, "targets": rows, "out": args.out}))
+        record = {
+            "units": "mm",
+            "geometry": source,
+            "closure": args.closure,
+            "skipped_outside_workspace": skipped,
+            "targets": rows,
+            "out": args.out,
+        }
+        print(json.dumps(record))
         return 0
-    print(f"Commands for the geometry {source} (full closed-chain model, Newton on the actuators); lengths in mm")
+    print(f"Commands for the geometry {source} (full closed-chain model, {args.closure} closure, Newton on the actuators); lengths in mm")
     if skipped:
         print(f"{skipped} grid target(s) outside the workspace (no assembly or beyond the actuator limits) skipped")
     print(

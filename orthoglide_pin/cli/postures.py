@@ -12,10 +12,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from .common import add_geometry, fixed, geometry_from_args, mm
-
-#: The closures ``--closure`` accepts.
-CLOSURES = ("elastic", "rigid")
+from .common import add_closure, add_geometry, fixed, geometry_from_args, mm
 
 #: Loop residual below which the elastostatic closure counts as exact [m or rad].
 EXACT_ELASTIC_M = 1e-9
@@ -25,12 +22,7 @@ def add_parser(subparsers) -> None:
     """Register the ``postures`` subcommand."""
     parser = subparsers.add_parser("postures", help="solve the seven calibration postures with the full model")
     add_geometry(parser)
-    parser.add_argument(
-        "--closure",
-        choices=CLOSURES,
-        default="elastic",
-        help="elastic: minimum-energy elastostatic closure, unloaded (default); rigid: rigid (least-squares) closure",
-    )
+    add_closure(parser)
     parser.add_argument("--json", action="store_true", help="print one JSON object (lengths in mm)")
     parser.set_defaults(handler=run)
 

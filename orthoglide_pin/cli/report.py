@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from .common import add_geometry, geometry_from_args
+from .common import add_closure, add_geometry, geometry_from_args
 
 
 def add_parser(subparsers) -> None:
@@ -15,12 +15,7 @@ def add_parser(subparsers) -> None:
     parser.add_argument("--sigma", type=float, default=0.01, metavar="MM", help="gauge noise std [mm] (default 0.01)")
     parser.add_argument("--force", action="store_true", help="replace an existing output folder")
     parser.add_argument("--quick", action="store_true", help="reduced settings (a few seconds; for tests)")
-    parser.add_argument(
-        "--closure",
-        choices=("elastic", "rigid"),
-        default="elastic",
-        help="the full model of the model validation: elastic (unloaded elastostatic equilibrium, default) or rigid (least squares)",
-    )
+    add_closure(parser, "the full model in the postures, validation and sensitivity sections")
     parser.set_defaults(handler=run)
 
 

@@ -13,8 +13,7 @@ import argparse
 import json
 
 from ..errors import OrthoglideError
-from .common import add_geometry, geometry_from_args, matrix_lines, wrapped
-from .postures import CLOSURES
+from .common import add_closure, add_geometry, geometry_from_args, matrix_lines, wrapped
 
 
 def add_parser(subparsers) -> None:
@@ -30,12 +29,7 @@ def add_parser(subparsers) -> None:
         metavar="FILE.yaml",
         help="the readings of this measurement protocol (orthoglide design) instead of the paper's twelve (default: the paper's)",
     )
-    parser.add_argument(
-        "--closure",
-        choices=CLOSURES,
-        default="elastic",
-        help="elastic: the elastostatic model's readings (default); rigid: the rigid (least-squares) closure's",
-    )
+    add_closure(parser, "the full model whose readings are differentiated")
     parser.add_argument(
         "--gauge-force",
         type=float,

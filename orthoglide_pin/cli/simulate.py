@@ -11,8 +11,7 @@ import argparse
 import json
 
 from ..errors import OrthoglideError
-from .common import add_geometry, geometry_from_args, mm
-from .postures import CLOSURES
+from .common import add_closure, add_geometry, geometry_from_args, mm
 
 
 def add_parser(subparsers) -> None:
@@ -50,12 +49,7 @@ def add_parser(subparsers) -> None:
         help="each gauge pushes on bar 1 of its leg with this force [N] along its +axis; the leg's elastostatic "
         "yield biases the readings (paper's twelve midline readings only; default 0: weightless gauges)",
     )
-    parser.add_argument(
-        "--closure",
-        choices=CLOSURES,
-        default="elastic",
-        help="elastic: minimum-energy elastostatic closure, unloaded (default); rigid: rigid (least-squares) closure",
-    )
+    add_closure(parser, "the full model that makes the readings")
     parser.add_argument("--json", action="store_true", help="print one JSON object (lengths in mm)")
     parser.set_defaults(handler=run)
 

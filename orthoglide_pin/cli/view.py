@@ -7,8 +7,7 @@ import os
 
 from ..errors import OrthoglideError
 from . import Terminated
-from .common import add_geometry, geometry_from_args
-from .postures import CLOSURES
+from .common import add_closure, add_geometry, geometry_from_args
 
 #: The posture names, for ``--help`` without importing the model (a test checks them
 #: against :data:`orthoglide_pin.machine.postures.POSTURES`).
@@ -33,12 +32,7 @@ def add_parser(subparsers) -> None:
         help="with --param: K mm or K deg added to the parameter (default 5); with --wrench/--gravity: deflections drawn K times "
         "(default 1000)",
     )
-    parser.add_argument(
-        "--closure",
-        choices=CLOSURES,
-        default="elastic",
-        help="elastic: the elastostatic equilibrium (default); rigid: the rigid (least-squares) closure",
-    )
+    add_closure(parser, "the mechanism drawn")
     parser.add_argument(
         "--wrench",
         metavar="FX,FY,FZ,MX,MY,MZ",
