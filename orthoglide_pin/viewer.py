@@ -283,6 +283,7 @@ def build_scene(
     closure: str = "elastic",
     wrench=None,
     gravity: bool = False,
+    machine: Machine | None = None,
 ) -> SceneInfo:
     """Draw the Orthoglide scene on ``vis`` (see the module docstring).
 
@@ -303,6 +304,7 @@ def build_scene(
         closure: ``"elastic"`` (the elastostatic equilibrium, default) or ``"rigid"``.
         wrench: A wrench at the TCP, world axes (FX, FY, FZ [N], MX, MY, MZ [N m]), or None.
         gravity: Add gravity (9.80665 m/s^2 along -z).
+        machine: The machine of ``geometry`` to draw (not moved); default: one built here.
 
     Raises:
         OrthoglideError: unknown posture, parameter or closure, ``K <= 0``, a deformation
@@ -323,7 +325,8 @@ def build_scene(
     offset = eye - target
     vis["/Cameras/default/rotated/<object>"].set_property("position", [offset[0], offset[2], -offset[1]])
     vis["/Grid"].set_property("visible", False)
-    machine = Machine(geometry)
+    if machine is None or machine.geometry != geometry:
+        machine = Machine(geometry)
     solver = closure_solver(machine, closure)
     omodel = solver.omodel
     data = omodel.model.createData()

@@ -7,7 +7,7 @@ import pytest
 
 from orthoglide_pin.machine.geometry import PROTOTYPE
 from orthoglide_pin.report.section import ReportContext
-from orthoglide_pin.report.sections import calibration_accuracy, paper_identification
+from orthoglide_pin.report.sections import calibration_accuracy, paper_identification, stiffness
 from orthoglide_pin.report.settings import QUICK
 
 
@@ -31,6 +31,9 @@ def builds(monkeypatch):
         (paper_identification.section, 2),
         # the scratch machine (the true machine), the controller-model machine and its sensitivity
         (calibration_accuracy.section, 3),
+        # the report's machine (its elastostatic model) and the scratch machine, moved through
+        # the compared error geometries (was one machine per geometry: 5)
+        (stiffness.section, 2),
     ],
 )
 def test_a_section_builds_one_model_per_machine(section, allowed, builds, tmp_path):

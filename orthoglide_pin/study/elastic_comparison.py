@@ -19,6 +19,7 @@ import numpy as np
 
 from ..machine.elastostatics import ElastostaticModel
 from ..machine.geometry import ERROR_PARAMETERS, PROTOTYPE, Geometry, from_boundary, parameter_unit
+from ..machine.machine import Machine
 from ..machine.pss import PSSModel
 from ..machine.vjm import SpringFactors
 from .comparison import discrepancy, reachable_samples
@@ -91,11 +92,17 @@ def elastostatic_comparison(
     magnitudes: dict[str, float] | None = None,
     grid: int = 3,
     variations: tuple[tuple[str, SpringFactors], ...] = VARIATIONS,
+    machine: Machine | None = None,
 ) -> list[ElasticEffect]:
-    """Rigid and elastostatic discrepancies of each error parameter, with the stiffness variations."""
+    """Rigid and elastostatic discrepancies of each error parameter, with the stiffness variations.
+
+    ``machine``: a machine to move (in place) through the error geometries for the rigid
+    figures; default: one built here.
+    """
     magnitudes = magnitudes or {"mm": 0.1, "deg": 0.1}
     pss = PSSModel.from_geometry(base)
     model = ElastostaticModel(base)  # one VJM model, moved in place to each geometry and spring factors
+    machine = machine or Machine(base)  # one rigid model, likewise
     out = []
     for name in parameters:
         unit = parameter_unit(name)
@@ -103,7 +110,7 @@ def elastostatic_comparison(
         geometry = base.with_parameter(name, base.parameter(name) + from_boundary(name, value))
         samples, _ = reachable_samples(geometry, grid)  # the rigid figure's samples: where the legs assemble
         predicted = pss.direct_kinematics(samples)
-        rigid = discrepancy(geometry, grid, pss_geometry=base).max_tcp_difference_m
+        rigid = discrepancy(geometry, grid, pss_geometry=base, machine=machine).max_tcp_difference_m
         elastic, angle, preload, energy = {}, 0.0, 0.0, 0.0
         for label, factors in variations:
             model.set_geometry(geometry, factors)

@@ -92,7 +92,8 @@ def section(context: ReportContext, settings: ReportSettings) -> Section:
     ]
     worst = max(abs(r[-1]) for r in bias_rows)
     variations = VARIATIONS[: settings.stiffness_variations]
-    effects = [e.to_boundary() for e in elastostatic_comparison(context.geometry, COMPARED, grid=2, variations=variations)]
+    compared = elastostatic_comparison(context.geometry, COMPARED, grid=2, variations=variations, machine=context.scratch_machine)
+    effects = [e.to_boundary() for e in compared]
     compare_rows = [
         [
             e["parameter"],
