@@ -52,10 +52,10 @@ def test_help_imports_nothing_heavy():
 @pytest.mark.parametrize(
     ("argv", "allowed"),
     [
-        (("postures",), {"numpy", "pinocchio", "scipy"}),  # the elastostatic closure's LAPACK solve
+        (("postures",), {"numpy", "pinocchio"}),  # the elastostatic closure: numpy's LAPACK, not scipy's
         (("postures", "--closure", "rigid"), {"numpy", "pinocchio"}),
         (("sensitivity", "--params", "rho"), {"numpy", "pinocchio", "scipy"}),
-        (("simulate", "--out", "{tmp}/readings.csv"), {"numpy", "pinocchio", "scipy"}),  # elastic closure by default
+        (("simulate", "--out", "{tmp}/readings.csv"), {"numpy", "pinocchio"}),  # elastic closure by default
         (("simulate", "--closure", "rigid", "--out", "{tmp}/readings.csv"), {"numpy", "pinocchio"}),
     ],
 )

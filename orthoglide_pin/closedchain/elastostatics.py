@@ -45,9 +45,6 @@ from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
-from scipy.linalg.lapack import dgesv as _dgesv
-from scipy.linalg.lapack import dgetrf as _dgetrf
-from scipy.linalg.lapack import dgetrs as _dgetrs
 
 from ..errors import ElastostaticError
 from .closure import LoopClosureSolver
@@ -64,7 +61,7 @@ MAX_SPRING_ROTATION = 0.05
 #: geometric stiffness [m, rad].
 HESSIAN_STEP = 1e-5
 #: Newton's ``H = K`` steps refactor their matrix in the first iterations only (chord steps after).
-FROZEN_AFTER = 2
+FROZEN_AFTER = 1
 
 
 class Spring(NamedTuple):
@@ -288,10 +285,10 @@ class ElastostaticSolver:
         ``dq_s = -C (R_s + A_s^T dlam)``, and ``dlam, dq_r`` from
         ``[[-A_s C A_s^T, A_r], [A_r^T, 0]] [dlam; dq_r] = [-c + A_s C R_s; -R_r]``: the
         KKT system of the loop rows and the rigid joints alone (48 unknowns for the
-        Orthoglide instead of 87). Its factors are kept from the last ``refactor``
-        (a chord step: the matrix's ``A`` lags by the steps since, 1e-5 relative after
-        the first two, far below the 1e-2 of the geometric stiffness that ``H = K``
-        leaves out); the residuals are always exact, so the fixed point is too.
+        Orthoglide instead of 87). Its inverse is kept from the last ``refactor`` (a
+        chord step: the matrix's ``A`` lags by the steps since the first iteration, which
+        costs 0.17 iterations per solve on the benchmark); the residuals are always
+        exact, so the fixed point is too.
         """
         nr = self.n_rows
         sv, rv = self._sprung_v, self._rigid_v
@@ -303,10 +300,10 @@ class ElastostaticSolver:
             reduced[:nr, nr:] = A[:, rv]
             reduced[nr:, :nr] = reduced[:nr, nr:].T
             if reduced.size:
-                lu, pivots, info = _dgetrf(reduced)
-                if info != 0 or not np.all(np.isfinite(lu)):
-                    raise ElastostaticError("singular KKT system: a singular posture (the stiffness matrix loses rank)")
-                self._work.factors = (lu, pivots)
+                # The inverse, not LU factors: numpy has no LU solve, and scipy.linalg would
+                # double the start-up of the default `orthoglide postures` (0.14 s of imports).
+                inverse = _solve(reduced, None)
+                self._work.factors = inverse
             self._work.CAt = CAt
         CAt = self._work.CAt
         R = gradient[self.free] + A[:, self.free].T @ lam if nr else gradient[self.free]
@@ -315,12 +312,8 @@ class ElastostaticSolver:
         rhs = self._work.reduced_rhs
         rhs[:nr] = CAt.T @ Rs - c
         rhs[nr:] = -Rr
-        if rhs.size:  # a tree of springs alone (no loops, no rigid joints) has nothing left to solve
-            solution, info = _dgetrs(*self._work.factors, rhs)
-        else:
-            solution, info = rhs, 0
-        if info != 0 or not np.all(np.isfinite(solution)):
-            raise ElastostaticError("singular KKT system: a singular posture (the stiffness matrix loses rank)")
+        # (a tree of springs alone, no loops and no rigid joints, has nothing left to solve)
+        solution = self._work.factors @ rhs if rhs.size else rhs
         step = np.empty(self.n_free)
         dlam = solution[:nr]
         step[self._sprung_in_free] = -(CR + CAt @ dlam)
@@ -337,9 +330,7 @@ class ElastostaticSolver:
         kkt[nf:, :nf] = A[:, free]
         kkt[:nf, :nf] += self.geometric_stiffness(q, lam, loads)[:, free]  # (overwrites A: _constraints' buffer)
         rhs = np.concatenate([-gradient[free], -c])
-        _, _, solution, info = _dgesv(kkt, rhs)
-        if info != 0 or not np.all(np.isfinite(solution)):
-            raise ElastostaticError("singular KKT system: a singular posture (the stiffness matrix loses rank)")
+        solution = _solve(kkt, rhs)
         return solution[:nf], solution[nf:]
 
     def _constraints(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -429,9 +420,7 @@ class ElastostaticSolver:
         kkt[:nf, nf:] = A[:, self.free].T
         kkt[nf:, :nf] = A[:, self.free]
         kkt[nf:, nf:] = 0.0
-        _, _, solution, info = _dgesv(kkt, -rhs)
-        if info != 0 or not np.all(np.isfinite(solution)):
-            raise ElastostaticError("singular KKT system: a singular posture (the stiffness matrix loses rank)")
+        solution = _solve(kkt, -rhs)
         dq = D.copy()
         dq[self.free] += solution[:nf]
         return dq, solution[nf:]
@@ -717,6 +706,21 @@ def _weld_mask(ancestors: np.ndarray, support: np.ndarray, cm) -> np.ndarray:
     s1, s2 = support[cm.joint1_id], support[cm.joint2_id]
     above = ancestors.T  # above[j, k]: k strictly above j
     return (s2[:, None] & above).astype(float) - (s1[:, None] & above) - (s2[:, None] & s1[None, :]) + (s1[:, None] & s1[None, :])
+
+
+def _solve(matrix: np.ndarray, rhs: np.ndarray | None) -> np.ndarray:
+    """``matrix^-1 rhs`` (LAPACK gesv through numpy), or the inverse when ``rhs`` is None.
+
+    Raises:
+        ElastostaticError: a singular or non-finite result (a singular posture).
+    """
+    try:
+        out = np.linalg.inv(matrix) if rhs is None else np.linalg.solve(matrix, rhs)
+    except np.linalg.LinAlgError:
+        out = None
+    if out is None or not np.all(np.isfinite(out)):
+        raise ElastostaticError("singular KKT system: a singular posture (the stiffness matrix loses rank)")
+    return out
 
 
 def _columns(matrix: np.ndarray | None, rows: int, what: str) -> np.ndarray | None:
