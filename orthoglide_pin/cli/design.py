@@ -17,7 +17,7 @@ def add_parser(subparsers) -> None:
         "--params",
         default="six",
         metavar="SET",
-        help="parameters to identify: six (default), rho, L, tilts, offsets, names; joined by + or ,",
+        help="parameters to identify: six (default, also: all), rho, L, tilts, offsets, extended or names; joined by + or ,",
     )
     parser.add_argument("--readings", type=int, default=12, metavar="N", help="number of readings to choose (default 12)")
     parser.add_argument("--criterion", choices=("params", "tcp", "d-optimal"), default="params", help="what to minimise (default params)")
