@@ -19,8 +19,8 @@ import math
 import numpy as np
 import pinocchio as pin
 
-from orthoglide_pin import PROTOTYPE, ClosureSolver, Geometry, OrthoglideModel, commanded_actuators
-from orthoglide_pin.machine.elastostatics import ElastostaticModel
+from orthoglide_pin import PROTOTYPE, Geometry, OrthoglideModel, commanded_actuators
+from orthoglide_pin.machine.machine import Machine
 from orthoglide_pin.machine.mjcf import generate_mjcf
 
 #: Geometries compared: the prototype (closes exactly) and one error of each over-constraining kind.
@@ -61,15 +61,15 @@ def mujoco_settle(geometry: Geometry, q: np.ndarray, omodel: OrthoglideModel, du
 
 def compare(label: str, geometry: Geometry, posture: str, duration_s: float) -> dict:
     """One row of the comparison (lengths in mm)."""
-    omodel = OrthoglideModel.from_geometry(geometry)
-    solver = ClosureSolver(omodel)
+    machine = Machine(geometry)  # one machine: its rigid closure and its elastostatic model
+    omodel, solver = machine.omodel, machine.solver
     rho = commanded_actuators(geometry, posture)
     closure = solver.solve(rho)
     data = omodel.model.createData()
     pin.framesForwardKinematics(omodel.model, data, closure.q)
     tcp = data.oMf[omodel.frame_id("tcp")].translation.copy()
     engine = mujoco_settle(geometry, closure.q, omodel, duration_s)
-    elastic_tcp = ElastostaticModel(geometry).solve(rho).tcp
+    elastic_tcp = machine.elastostatics.solve(rho).tcp
     return {
         "geometry": label,
         "posture": posture,
