@@ -130,13 +130,7 @@ class ClosureSolver(LoopClosureSolver):
             AssemblyModeError: the closure (from ``q0``) is in another assembly mode
                 than the prototype's.
         """
-        rho = np.asarray(rho, dtype=float)
-        if rho.shape != (3,):
-            raise ValueError(f"rho must have shape (3,), got {rho.shape}")
-        if not np.all(np.isfinite(rho)):
-            raise ActuatorRangeError(f"actuator values must be finite, got {rho.tolist()} m", rho)
-        if self.pss is not None and not allow_out_of_range:
-            self.pss.check_actuators(rho)
+        rho = checked_actuators(rho, None if allow_out_of_range else self.pss)
         q = self.initial_guess(rho) if q0 is None else np.array(q0, dtype=float)
         q[self.omodel.actuated] = rho - self.omodel.geometry.L if self.omodel.geometry is not None else rho
         start = q.copy()
@@ -150,22 +144,10 @@ class ClosureSolver(LoopClosureSolver):
         return result
 
     def _check_assembly_mode(self, rho: np.ndarray, result: ClosureResult) -> None:
-        """Raise :class:`AssemblyModeError` if the closure is nearer the PSS model's other mode.
-
-        The error parameters move the TCP by millimetres; the other assembly mode is
-        hundreds of millimetres away, so the nearer of the two PSS roots tells the mode.
-        """
+        """Raise :class:`AssemblyModeError` if the closure is nearer the PSS model's other mode."""
         pin.forwardKinematics(self.model, self.data, result.q)
         tcp = pin.updateFramePlacement(self.model, self.data, self._tcp_frame).translation
-        ours, other = self.pss.assembly_modes(rho)
-        to_ours, to_other = float(np.linalg.norm(tcp - ours)), float(np.linalg.norm(tcp - other))
-        if to_other < to_ours:
-            raise AssemblyModeError(
-                f"the closure converged to the other assembly mode (TCP {to_ours * 1e3:.3g} mm from the prototype's mode, "
-                f"{to_other * 1e3:.3g} mm from the other): start nearer, or leave out q0 for the PSS warm start",
-                result.residual_m,
-                self.tolerance,
-            )
+        check_assembly_mode(self.pss, rho, tcp, "the closure", result.residual_m, self.tolerance)
 
     def solve_configuration(self, q0: np.ndarray, strict: bool = False) -> ClosureResult:
         """Close all loops, keeping the actuated joints of ``q0`` and moving the others.
@@ -178,6 +160,40 @@ class ClosureSolver(LoopClosureSolver):
                 inexact least-squares closure; carries the residual.
         """
         return self.close(q0, strict=strict)
+
+
+def checked_actuators(rho: np.ndarray, pss: PSSModel | None) -> np.ndarray:
+    """``rho`` as three finite floats [m], inside ``pss``'s actuator limits unless ``pss`` is None.
+
+    Raises:
+        ValueError: not three values.
+        ActuatorRangeError: non-finite values, or values outside the limits.
+    """
+    rho = np.asarray(rho, dtype=float)
+    if rho.shape != (3,):
+        raise ValueError(f"rho must have shape (3,), got {rho.shape}")
+    if not np.all(np.isfinite(rho)):
+        raise ActuatorRangeError(f"actuator values must be finite, got {rho.tolist()} m", rho)
+    if pss is not None:
+        pss.check_actuators(rho)
+    return rho
+
+
+def check_assembly_mode(pss: PSSModel, rho: np.ndarray, tcp: np.ndarray, what: str, residual_m: float, tolerance: float) -> None:
+    """Raise :class:`AssemblyModeError` if ``tcp`` [m] is nearer the PSS model's other mode at ``rho``.
+
+    The error parameters move the TCP by millimetres; the other assembly mode is hundreds
+    of millimetres away, so the nearer of the two PSS roots tells the mode.
+    """
+    ours, other = pss.assembly_modes(rho)
+    to_ours, to_other = float(np.linalg.norm(tcp - ours)), float(np.linalg.norm(tcp - other))
+    if to_other < to_ours:
+        raise AssemblyModeError(
+            f"{what} converged to the other assembly mode (TCP {to_ours * 1e3:.3g} mm from the prototype's mode, "
+            f"{to_other * 1e3:.3g} mm from the other): start nearer, or leave out q0 for the PSS warm start",
+            residual_m,
+            tolerance,
+        )
 
 
 __all__ = ["EXACT_TOLERANCE", "STEP_TOLERANCE", "AssemblyModeError", "ClosureResult", "ClosureSolver"]

@@ -31,8 +31,8 @@ import numpy as np
 import pinocchio as pin
 
 from ..closedchain.closure import EXACT_TOLERANCE, ClosureResult, LoopClosureSolver
-from ..errors import ActuatorRangeError, ClosureError, ElastostaticError, OrthoglideError
-from .closure import AssemblyModeError
+from ..errors import ClosureError, ElastostaticError, OrthoglideError
+from .closure import check_assembly_mode, checked_actuators
 from .model import OrthoglideModel
 from .pss import PSSModel
 
@@ -99,13 +99,7 @@ class ElasticClosureSolver:
                 (strict) loops left open; carries the residual.
             AssemblyModeError: the equilibrium (from ``q0``) is in the other assembly mode.
         """
-        rho = np.asarray(rho, dtype=float)
-        if rho.shape != (3,):
-            raise ValueError(f"rho must have shape (3,), got {rho.shape}")
-        if not np.all(np.isfinite(rho)):
-            raise ActuatorRangeError(f"actuator values must be finite, got {rho.tolist()} m", rho)
-        if not allow_out_of_range:
-            self.pss.check_actuators(rho)
+        rho = checked_actuators(rho, None if allow_out_of_range else self.pss)
         try:
             result = self.elastostatics.solve(rho, self.loads, q0=q0)
         except ElastostaticError as exc:
@@ -128,15 +122,7 @@ class ElasticClosureSolver:
         """As the rigid solver: the nearer PSS root to the TCP tells the assembly mode."""
         pin.forwardKinematics(self.model, self.data, q)
         tcp = pin.updateFramePlacement(self.model, self.data, self._tcp).translation
-        ours, other = self.pss.assembly_modes(rho)
-        to_ours, to_other = float(np.linalg.norm(tcp - ours)), float(np.linalg.norm(tcp - other))
-        if to_other < to_ours:
-            raise AssemblyModeError(
-                f"the elastostatic closure converged to the other assembly mode (TCP {to_ours * 1e3:.3g} mm from the "
-                f"prototype's mode, {to_other * 1e3:.3g} mm from the other): start nearer, or leave out q0",
-                residual,
-                self.tolerance,
-            )
+        check_assembly_mode(self.pss, rho, tcp, "the elastostatic closure", residual, self.tolerance)
 
 
 def closure_solver(machine: Machine, closure: str = "elastic"):
