@@ -259,36 +259,26 @@ def time_start(repeat: int) -> dict:
     }
 
 
+def _time_update(update, build, geometries, repeat: int) -> dict:
+    """Seconds per geometry change by ``update(g)`` (in place) and by ``build(g)``, best of ``repeat``."""
+    best = {"update_s": float("inf"), "build_s": float("inf")}
+    for _ in range(repeat):
+        for key, change in (("update_s", update), ("build_s", build)):
+            t0 = time.perf_counter()
+            for g in geometries:
+                change(g)
+            best[key] = min(best[key], (time.perf_counter() - t0) / len(geometries))
+    return best
+
+
 def time_machine_update(geometries, repeat: int) -> dict:
     """Seconds per geometry change: in place (Machine.set_geometry) and by a URDF rebuild."""
-    m = Machine(PROTOTYPE)
-    best_update = best_build = float("inf")
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        for g in geometries:
-            m.set_geometry(g)
-        best_update = min(best_update, (time.perf_counter() - t0) / len(geometries))
-        t0 = time.perf_counter()
-        for g in geometries:
-            OrthoglideModel.from_geometry(g)
-        best_build = min(best_build, (time.perf_counter() - t0) / len(geometries))
-    return {"update_s": best_update, "build_s": best_build}
+    return _time_update(Machine(PROTOTYPE).set_geometry, OrthoglideModel.from_geometry, geometries, repeat)
 
 
 def time_vjm_update(geometries, repeat: int) -> dict:
     """Seconds per geometry change of the elastostatic model: in place and by a fresh build."""
-    model = ElastostaticModel(PROTOTYPE)
-    best_update = best_build = float("inf")
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        for g in geometries:
-            model.set_geometry(g)
-        best_update = min(best_update, (time.perf_counter() - t0) / len(geometries))
-        t0 = time.perf_counter()
-        for g in geometries:
-            ElastostaticModel(g)
-        best_build = min(best_build, (time.perf_counter() - t0) / len(geometries))
-    return {"update_s": best_update, "build_s": best_build}
+    return _time_update(ElastostaticModel(PROTOTYPE).set_geometry, ElastostaticModel, geometries, repeat)
 
 
 def time_monte_carlo(trials: int, seed: int, sigma_mm: float = 0.01) -> dict:

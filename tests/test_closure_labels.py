@@ -7,12 +7,13 @@ gives the TCP of an exact six-parameter closure, and eq. (2) checks both of its 
 from __future__ import annotations
 
 import numpy as np
-import pytest
 
 from orthoglide_pin import POSTURES, PROTOTYPE, ClosureSolver, OrthoglideModel, PSSModel, commanded_actuators
 from orthoglide_pin.errors import ClosureError
 from orthoglide_pin.machine.closure import AssemblyModeError
 from orthoglide_pin.machine.postures import tcp_position
+
+from .utils import assert_legs_have_their_lengths
 
 
 def test_a_start_a_rounding_step_away_closes_exactly(prototype_solver, rng):
@@ -51,12 +52,7 @@ def test_both_roots_of_eq_4_satisfy_eq_2(rng):
     for _ in range(20):
         rho = PROTOTYPE.L + rng.uniform(PROTOTYPE.rho_min, PROTOTYPE.rho_max, 3)
         ours, other = pss.assembly_modes(rho)
-        a = rho + np.asarray(pss.drho)
-        for p in (ours, other):
-            for i in range(3):
-                d = p.copy()
-                d[i] -= a[i]
-                assert np.linalg.norm(d) == pytest.approx(pss.leg_lengths[i], abs=1e-12)
+        assert_legs_have_their_lengths(pss, rho, (ours, other))
         assert np.linalg.norm(other - ours) > 0.2  # the modes are far apart
     # at Zero, by hand: t = 0 (TCP at the origin) and t = 2 L^2 / 3, TCP (2L/3, 2L/3, 2L/3)
     ours, other = PSSModel.from_geometry(PROTOTYPE).assembly_modes(np.full(3, PROTOTYPE.L))

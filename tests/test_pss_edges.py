@@ -15,6 +15,8 @@ from orthoglide_pin import PROTOTYPE
 from orthoglide_pin.errors import ActuatorRangeError, UnreachableError
 from orthoglide_pin.machine.pss import PSSModel
 
+from .utils import assert_legs_have_their_lengths
+
 PSS = PSSModel.from_geometry(PROTOTYPE.replace(drho=(1e-3, -2e-3, 0.5e-3), dL=(1e-3, 0.0, -1e-3)))
 LO, HI = PROTOTYPE.L + PROTOTYPE.rho_min, PROTOTYPE.L + PROTOTYPE.rho_max  # absolute limits [m]
 
@@ -25,11 +27,7 @@ def test_batched_inverse_kinematics_equals_point_by_point(rng):
     for k in range(6):
         one = PSS.inverse_kinematics(p[k])
         np.testing.assert_allclose(batch[k], one, rtol=0, atol=1e-15)
-        # eq. (2) by hand: each leg from (rho_i + drho_i) e_i to p has its length
-        for i in range(3):
-            d = p[k].copy()
-            d[i] -= one[i] + PSS.drho[i]
-            assert np.linalg.norm(d) == pytest.approx(PSS.leg_lengths[i], abs=1e-12)
+        assert_legs_have_their_lengths(PSS, one, (p[k],))
 
 
 def test_out_of_range_error_names_each_value_its_limit_the_excess_and_the_posture():
@@ -89,12 +87,7 @@ def test_shape_errors_name_the_argument():
 def test_the_other_assembly_mode_is_found_outside_the_actuator_limits():
     rho = np.full(3, LO - 0.01)  # 10 mm below the lower limit, still assembling
     ours, other = PSS.assembly_modes(rho)  # does not check the limits
-    a = rho + np.asarray(PSS.drho)
-    for p in (ours, other):
-        for i in range(3):
-            d = p.copy()
-            d[i] -= a[i]
-            assert np.linalg.norm(d) == pytest.approx(PSS.leg_lengths[i], abs=1e-12)
+    assert_legs_have_their_lengths(PSS, rho, (ours, other))
     assert np.linalg.norm(other - ours) > 0.1
 
 

@@ -19,6 +19,17 @@ def random_six_parameters(rng: np.random.Generator, scale_m: float = 0.005) -> G
     return random_six_parameter_geometry(rng, PROTOTYPE, scale_m)
 
 
+def assert_legs_have_their_lengths(pss, rho: np.ndarray, points) -> None:
+    """Eq. (2) by hand: from each carriage point ``(rho_i + drho_i) e_i`` to every TCP of
+    ``points`` [m], leg i has its length, to 1e-12 m."""
+    a = np.asarray(rho, dtype=float) + np.asarray(pss.drho)
+    for p in points:
+        for i in range(3):
+            d = np.array(p, dtype=float)
+            d[i] -= a[i]
+            assert abs(np.linalg.norm(d) - pss.leg_lengths[i]) <= 1e-12, (i, p)
+
+
 def finite_difference(f, x: np.ndarray, eps: float) -> np.ndarray:
     """Central finite-difference Jacobian of f at x (columns: components of x)."""
     x = np.asarray(x, dtype=float)
