@@ -4,9 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
-from pathlib import Path
 
-from ..errors import OrthoglideError
 from .common import add_closure
 
 
@@ -24,12 +22,13 @@ def add_parser(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..files import check_file_target
     from ..machine.geometry import PROTOTYPE, load_geometry
     from ..machine.machine import Machine
     from ..study.accuracy import accuracy_map
 
-    if args.plot and Path(args.plot).exists() and not args.force:
-        raise OrthoglideError(f"refusing to overwrite {args.plot} (use --force)")
+    if args.plot:  # before the computation: the same rules as the write (files.py)
+        check_file_target(args.plot, args.force)
     actual_name, model_name = args.actual or "built-in prototype", args.model or "built-in prototype"
     actual = Machine(load_geometry(args.actual) if args.actual else PROTOTYPE)
     model = Machine(load_geometry(args.model) if args.model else PROTOTYPE)

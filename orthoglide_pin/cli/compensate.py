@@ -4,9 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
-from pathlib import Path
 
-from ..errors import OrthoglideError
 from .common import add_closure, add_geometry, geometry_from_args, mm
 
 
@@ -32,12 +30,13 @@ def add_parser(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..files import check_file_target
     from ..machine.machine import Machine
     from ..study.compensation import compensate, reachable, workspace_grid
     from ..study.target_files import read_targets, write_commands
 
-    if args.out and Path(args.out).exists() and not args.force:
-        raise OrthoglideError(f"refusing to overwrite {args.out} (use --force)")
+    if args.out:  # before the computation: the same rules as the write (files.py)
+        check_file_target(args.out, args.force)
     geometry = geometry_from_args(args)
     machine = Machine(geometry)
     skipped = 0

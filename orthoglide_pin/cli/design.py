@@ -47,8 +47,8 @@ def add_parser(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from pathlib import Path
 
+    from ..files import check_file_target
     from ..study.covariance import check_sigma
     from ..study.design import design_protocol, expand_parameters
     from ..study.feasibility import GaugeLimits
@@ -60,8 +60,8 @@ def run(args: argparse.Namespace) -> int:
         raise OrthoglideError(f"--restarts must be >= 0, got {args.restarts}")
     limits = GaugeLimits(args.gauge_range * 1e-3, args.contact_margin * 1e-3, args.end_clearance * 1e-3)
     names = expand_parameters(args.params)
-    if args.out and Path(args.out).exists() and not args.force:
-        raise OrthoglideError(f"refusing to overwrite {args.out} (use --force)")
+    if args.out:  # before the computation: the same rules as the write (files.py)
+        check_file_target(args.out, args.force)
     result = design_protocol(
         geometry, args.readings, names, args.criterion, limits, args.sigma, args.seed, args.restarts, drop_unreachable=args.drop_unreachable
     )
