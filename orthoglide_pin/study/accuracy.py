@@ -86,7 +86,7 @@ def accuracy_map(actual: Machine, model: Machine, n: int = 7, closure: str = "ri
     grid = workspace_grid(model, n)
     inside = reachable(model, grid)
     solver = closure_solver(actual, closure)
-    data = solver.model.createData()
+    data = solver.data  # the solver's own pin.Data
     targets, errors = grid[inside], []
     for target in targets:
         rho = compensate(model, target, closure=closure).rho

@@ -99,7 +99,7 @@ def compensate(machine: Machine, target: np.ndarray, label: str = "target", clos
     target = _point(target, label)
     rho = check_reachable(machine, target, label)
     solver = closure_solver(machine, closure)
-    omodel, data = solver.omodel, solver.model.createData()
+    omodel, data = solver.omodel, solver.data  # the solver's own pin.Data (a new one per target costs nv^3 memory)
     jacobian = _elastic_tcp_jacobian if closure == "elastic" else _rigid_tcp_jacobian
     for iteration in range(MAX_ITERATIONS + 1):
         result = solver.solve(rho, allow_out_of_range=True)
@@ -109,7 +109,6 @@ def compensate(machine: Machine, target: np.ndarray, label: str = "target", clos
         if iteration == MAX_ITERATIONS:
             raise CompensationError(f"{label} {_mm(target)} mm: Newton on the actuators left {np.linalg.norm(error) * 1e3:.3g} mm")
         rho = rho - np.linalg.solve(jacobian(solver, result.q), error)
-    closure_result = result
     try:
         machine.pss.check_actuators(rho)
     except ActuatorRangeError as exc:
@@ -117,7 +116,7 @@ def compensate(machine: Machine, target: np.ndarray, label: str = "target", clos
     rho_nominal = machine.nominal_pss.inverse_kinematics(target, check_limits=False)
     nominal = solver.solve(rho_nominal, allow_out_of_range=True)
     nominal_error = float(np.linalg.norm(tcp_position(omodel, data, nominal.q) - target))
-    return Compensation(target, rho, rho_nominal, float(np.linalg.norm(error)), nominal_error, iteration, closure_result.exact)
+    return Compensation(target, rho, rho_nominal, float(np.linalg.norm(error)), nominal_error, iteration, result.exact)
 
 
 def _rigid_tcp_jacobian(solver, q: np.ndarray) -> np.ndarray:
