@@ -36,6 +36,7 @@ Usage: ``python -m analysis.benchmark [--geometries N] [--trials N] [--report de
 from __future__ import annotations
 
 import argparse
+import contextlib
 import io
 import json
 import os
@@ -318,7 +319,7 @@ def time_report(settings: ReportSettings, folder: Path | None = None) -> dict:
     pin.buildModelFromXML, pin.buildGeomFromUrdfString = counted_model, counted_visual
     vjm_before = vjm_builds()
     try:
-        with tempfile.TemporaryDirectory(dir=folder) as tmp:
+        with tempfile.TemporaryDirectory(dir=folder) as tmp, _machines_studied() as machines:
             t0 = time.perf_counter()
             out = write_report(Path(tmp) / "report", PROTOTYPE, settings=settings, stream=io.StringIO())
             total = time.perf_counter() - t0
@@ -330,8 +331,43 @@ def time_report(settings: ReportSettings, folder: Path | None = None) -> dict:
         "model_builds": counts["model"],
         "vjm_builds": vjm_builds() - vjm_before,
         "visual_builds": counts["visual"],
+        "machines": len(machines["rigid"]),
+        "elastic_machines": len(machines["elastic"]),
         "sections": sections,
     }
+
+
+@contextlib.contextmanager
+def _machines_studied():
+    """The distinct machines a run's models are made to describe, by kind of model.
+
+    A machine is a geometry (with its stiffness model) and, for the elastostatic model, the
+    factors on its springs. They are recorded where a model is built for one or moved to
+    one (``Machine``, ``ReadingSensitivity``, ``ElastostaticModel``: ``__init__`` and
+    ``set_geometry``), so code that writes a model in place by other means is not seen:
+    the counts are lower bounds.
+    """
+    seen: dict[str, set] = {"rigid": set(), "elastic": set()}
+    patched = []
+
+    def record(cls, method: str, kind: str) -> None:
+        original = getattr(cls, method)
+
+        def wrapper(self, *args, **kwargs):
+            original(self, *args, **kwargs)
+            seen[kind].add((self.vjm.geometry, self.vjm.factors) if kind == "elastic" else self.geometry)
+
+        setattr(cls, method, wrapper)
+        patched.append((cls, method, original))
+
+    for cls, kind in ((Machine, "rigid"), (ReadingSensitivity, "rigid"), (ElastostaticModel, "elastic")):
+        for method in ("__init__", "set_geometry"):
+            record(cls, method, kind)
+    try:
+        yield seen
+    finally:
+        for cls, method, original in patched:
+            setattr(cls, method, original)
 
 
 def run(
@@ -484,13 +520,13 @@ def run(
                 "what": "Pinocchio model builds during the report",
                 "value": rep["model_builds"],
                 "unit": "builds",
-                "note": f"{rep['visual_builds']} visual-geometry build(s)",
+                "note": f"{rep['visual_builds']} visual-geometry build(s); {rep['machines']} distinct geometries studied with them",
             },
             {
                 "what": "VJM (elastostatic) model builds during the report",
                 "value": rep["vjm_builds"],
                 "unit": "builds",
-                "note": "built in code by build_vjm, not from URDF",
+                "note": f"built in code by build_vjm, not from URDF; {rep['elastic_machines']} distinct elastic machines (geometry, spring factors) studied with them",
             },
         ]
     result = {"machine": machine(), "geometries": geometries, "postures_per_geometry": len(POSTURES), "rows": rows}

@@ -76,6 +76,24 @@ def test_benchmark_run(tmp_path):
     assert all(r["what"] in table for r in result["rows"])
 
 
+def test_benchmark_counts_the_distinct_machines_a_run_studies():
+    from orthoglide_pin import PROTOTYPE, Machine
+    from orthoglide_pin.machine.elastostatics import ElastostaticModel
+
+    tilted = PROTOTYPE.with_parameter("axis_tilt_x_a", 1e-3)
+    original = Machine.set_geometry
+    with benchmark._machines_studied() as seen:
+        machine = Machine(PROTOTYPE)
+        for geometry in (tilted, PROTOTYPE, tilted):  # three moves, two geometries
+            machine.set_geometry(geometry)
+        elastic = ElastostaticModel(PROTOTYPE)
+        elastic.set_geometry(tilted)
+        elastic.set_geometry(tilted, factors=elastic.vjm.factors._replace(bar_bending=2.0))  # same geometry, other springs
+    assert len(seen["rigid"]) == 2
+    assert len(seen["elastic"]) == 3
+    assert Machine.set_geometry is original  # the recorders are removed
+
+
 def test_benchmark_closures_in_cpu_time(capsys):
     # The same geometries as run(): the iteration count matches the wall-clock row's.
     cpu = benchmark.closures_in_cpu_time(geometries=2, repeat=1)
