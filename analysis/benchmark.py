@@ -526,7 +526,7 @@ def run(
                 "what": "VJM (elastostatic) model builds during the report",
                 "value": rep["vjm_builds"],
                 "unit": "builds",
-                "note": f"built in code by build_vjm, not from URDF; {rep['elastic_machines']} distinct elastic machines (geometry, spring factors) studied with them",
+                "note": f"built in code, not from URDF; {rep['elastic_machines']} distinct (geometry, spring factors) studied",
             },
         ]
     result = {"machine": machine(), "geometries": geometries, "postures_per_geometry": len(POSTURES), "rows": rows}
