@@ -240,13 +240,22 @@ def time_design(readings: int = 12) -> dict:
 
 
 def import_time(argv: tuple[str, ...], repeat: int) -> float:
-    """Import time [s] of ``python -X importtime ARGV`` (sum of the self times), best of ``repeat`` runs."""
+    """Import time [s] of ``python -X importtime ARGV`` (sum of the self times), best of ``repeat`` runs.
+
+    With bytecode, as an installed package has it (pip compiles it at install): the runs
+    write and read it in a temporary cache (``PYTHONPYCACHEPREFIX``), whatever
+    ``PYTHONDONTWRITEBYTECODE`` says; without it, every run compiles the package's
+    modules again (0.09 s of the 0.34 s ``orthoglide postures`` took on 2026-12-21).
+    """
     root = Path(__file__).resolve().parents[1]
-    env = {**os.environ, "PYTHONPATH": str(root)}
     best = float("inf")
-    for _ in range(max(repeat, 1)):
-        done = subprocess.run([sys.executable, "-X", "importtime", *argv], capture_output=True, text=True, cwd=root, env=env, check=True)
-        best = min(best, sum(int(t) for t in re.findall(r"import time:\s+(\d+) \|", done.stderr)) * 1e-6)
+    with tempfile.TemporaryDirectory() as cache:
+        env = {**os.environ, "PYTHONPATH": str(root), "PYTHONPYCACHEPREFIX": cache}
+        env.pop("PYTHONDONTWRITEBYTECODE", None)
+        for _ in range(max(repeat, 1) + 1):  # the first run writes the bytecode
+            command = [sys.executable, "-X", "importtime", *argv]
+            done = subprocess.run(command, capture_output=True, text=True, cwd=root, env=env, check=True)
+            best = min(best, sum(int(t) for t in re.findall(r"import time:\s+(\d+) \|", done.stderr)) * 1e-6)
     return best
 
 
