@@ -6,8 +6,9 @@ import pinocchio as pin
 import pytest
 
 from orthoglide_pin.machine.geometry import PROTOTYPE
+from orthoglide_pin.machine.vjm import vjm_builds
 from orthoglide_pin.report.section import ReportContext
-from orthoglide_pin.report.sections import calibration_accuracy, paper_identification, stiffness
+from orthoglide_pin.report.sections import calibration_accuracy, paper_identification, sensitivity, stiffness
 from orthoglide_pin.report.settings import QUICK
 
 
@@ -49,3 +50,19 @@ def test_analysis_scripts_build_one_model_per_machine(builds):
     builds["models"] = 0
     identifiability.run(budget=2)
     assert builds["models"] == 2
+
+
+@pytest.mark.parametrize(
+    ("section", "allowed"),
+    [
+        # the report's machine: its elastostatic model, moved in place for the partials (was 3: two spares)
+        (sensitivity.section, 1),
+        # the report's machine (its elastostatic model and its gauge node model, which has other
+        # joints) and the scratch machine's, moved through the compared errors (was 4)
+        (stiffness.section, 3),
+    ],
+)
+def test_a_section_builds_one_vjm_model_per_machine(section, allowed, tmp_path):
+    before = vjm_builds()
+    section(ReportContext(PROTOTYPE, 0.01, tmp_path), QUICK)
+    assert vjm_builds() - before == allowed

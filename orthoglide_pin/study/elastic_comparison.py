@@ -96,27 +96,44 @@ def elastostatic_comparison(
 ) -> list[ElasticEffect]:
     """Rigid and elastostatic discrepancies of each error parameter, with the stiffness variations.
 
-    ``machine``: a machine to move (in place) through the error geometries for the rigid
-    figures; default: one built here.
+    ``machine``: a machine to move (in place) through the error geometries, its rigid
+    closure for the rigid figures and its elastostatic model (spring factors changed in
+    place, and set back at the end) for the elastostatic ones; default: one built here.
     """
     magnitudes = magnitudes or {"mm": 0.1, "deg": 0.1}
     pss = PSSModel.from_geometry(base)
-    model = ElastostaticModel(base)  # one VJM model, moved in place to each geometry and spring factors
-    machine = machine or Machine(base)  # one rigid model, likewise
+    machine = machine or Machine(base)  # one rigid model and one VJM model, moved in place to each geometry
+    model = machine.elastostatics
+    factors_before = model.factors
     out = []
-    for name in parameters:
-        unit = parameter_unit(name)
-        value = magnitudes[unit]
-        geometry = base.with_parameter(name, base.parameter(name) + from_boundary(name, value))
-        samples, _ = reachable_samples(geometry, grid)  # the rigid figure's samples: where the legs assemble
-        predicted = pss.direct_kinematics(samples)
-        rigid = discrepancy(geometry, grid, pss_geometry=base, machine=machine).max_tcp_difference_m
-        elastic, angle, preload, energy = {}, 0.0, 0.0, 0.0
-        for label, factors in variations:
-            model.set_geometry(geometry, factors)
-            tcp, a, f, e = _elastic_discrepancy(model, samples, predicted)
-            elastic[label] = tcp
-            if label == variations[0][0]:
-                angle, preload, energy = a, f, e
-        out.append(ElasticEffect(name, value, unit, rigid, elastic, angle, preload, energy))
+    try:
+        for name in parameters:
+            out.append(_effect(base, name, magnitudes[parameter_unit(name)], grid, variations, pss, machine))
+    finally:
+        model.set_geometry(model.geometry, factors_before)
     return out
+
+
+def _effect(
+    base: Geometry,
+    name: str,
+    value: float,
+    grid: int,
+    variations: tuple[tuple[str, SpringFactors], ...],
+    pss: PSSModel,
+    machine: Machine,
+) -> ElasticEffect:
+    """One error parameter at ``value`` (boundary units): the machine moved to its geometry, each variation's factors."""
+    geometry = base.with_parameter(name, base.parameter(name) + from_boundary(name, value))
+    samples, _ = reachable_samples(geometry, grid)  # the rigid figure's samples: where the legs assemble
+    predicted = pss.direct_kinematics(samples)
+    rigid = discrepancy(geometry, grid, pss_geometry=base, machine=machine).max_tcp_difference_m
+    model = machine.elastostatics
+    elastic, angle, preload, energy = {}, 0.0, 0.0, 0.0
+    for label, factors in variations:
+        model.set_geometry(geometry, factors)
+        tcp, a, f, e = _elastic_discrepancy(model, samples, predicted)
+        elastic[label] = tcp
+        if label == variations[0][0]:
+            angle, preload, energy = a, f, e
+    return ElasticEffect(name, value, parameter_unit(name), rigid, elastic, angle, preload, energy)

@@ -38,7 +38,8 @@ entries of 0.05 to 0.3 m/m.
 from __future__ import annotations
 
 import weakref
-from collections.abc import Sequence
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import ExitStack, contextmanager
 from typing import NamedTuple
 
 import numpy as np
@@ -61,7 +62,7 @@ from ..machine.geometry import SIX_PARAMETERS, Geometry
 from ..machine.machine import Machine
 from ..machine.pss import PSSModel
 from ..machine.vjm import UNIT_FACTORS, SpringFactors
-from .gauge_force import contact_fractions
+from .gauge_force import contact_fractions, gauge_node_model
 from .measurement_model import MeasurementModel, MeasurementModelError
 from .sensitivity import resolve_parameters
 
@@ -79,32 +80,51 @@ class GaugeForceError(OrthoglideError, ValueError):
 
 
 class _Models:
-    """A VJM model of the geometry and a spare moved in place to ``p +- h`` (each built on first use)."""
+    """The VJM model of a sensitivity's geometry: a machine's own, or one built here on first use.
 
-    def __init__(self, geometry: Geometry, factors: SpringFactors, bar_nodes: tuple[float, ...]) -> None:
+    The partials at fixed ``(q, lambda)`` need the model at ``p +- h``: it is this same model,
+    moved there in place and moved back (:meth:`perturbed`), not a spare model.
+    """
+
+    def __init__(
+        self, geometry: Geometry, factors: SpringFactors, bar_nodes: tuple[float, ...], model: ElastostaticModel | None = None
+    ) -> None:
         self.geometry = geometry
         self.factors = factors
         self.bar_nodes = bar_nodes
-        self._kept: dict[str, ElastostaticModel] = {}
+        self._model = model
 
     @property
     def base(self) -> ElastostaticModel:
         """The model of the geometry."""
-        return self.at("base", self.geometry)
-
-    def at(self, role: str, geometry: Geometry) -> ElastostaticModel:
-        """The model kept for ``role`` (``base`` or ``spare``), moved to ``geometry``."""
-        model = self._kept.get(role)
-        if model is None:
-            model = self._kept[role] = ElastostaticModel(geometry, factors=self.factors, bar_nodes=self.bar_nodes)
-        else:
-            model.set_geometry(geometry)
-        return model
+        if self._model is None:
+            self._model = ElastostaticModel(self.geometry, factors=self.factors, bar_nodes=self.bar_nodes)
+        return self._model
 
     def set_geometry(self, geometry: Geometry) -> None:
         self.geometry = geometry
-        if "base" in self._kept:
-            self._kept["base"].set_geometry(geometry)
+        if self._model is not None:
+            self._model.set_geometry(geometry)
+
+    @contextmanager
+    def perturbed(self) -> Iterator[Callable[[Geometry], ElastostaticModel]]:
+        """``move(geometry)`` moves the model in place; on leaving, the model is moved back to the geometry.
+
+        The move back replays the construction code on the model's own geometry: it is again
+        that model, placements, anchors and springs bit for bit (a model as built may change in
+        the last bit of a merged inertia; ``tests/test_one_vjm_per_machine.py``).
+        """
+        model = self.base
+        original = model.geometry
+
+        def move(geometry: Geometry) -> ElastostaticModel:
+            model.set_geometry(geometry)
+            return model
+
+        try:
+            yield move
+        finally:
+            model.set_geometry(original)
 
 
 class _Posture(NamedTuple):
@@ -125,11 +145,17 @@ class ElasticReadingSensitivity:
     Args:
         geometry: The geometry (its ``stiffness`` section gives the springs).
         gauge_force_N: Force of each gauge on bar 1 of its leg [N] (0: weightless gauges).
-        factors: Factors on the springs (stiffness-ratio studies).
+        factors: Factors on the springs (stiffness-ratio studies; with a ``machine``, its
+            elastostatic model's).
         step: Step of the central differences of the partials at fixed ``(q, lambda)`` [m or rad].
+        machine: A machine at ``geometry`` whose VJM models to use (its elastostatic model,
+            and :func:`~orthoglide_pin.study.gauge_force.gauge_node_model` for a gauge force)
+            instead of building them; the partials move them in place and back. Move the
+            machine, not the sensitivity (see :func:`elastic_reading_sensitivity`).
 
     Raises:
         GaugeForceError: a negative or non-finite gauge force.
+        OrthoglideError: a machine at another geometry.
     """
 
     def __init__(
@@ -138,16 +164,24 @@ class ElasticReadingSensitivity:
         gauge_force_N: float = 0.0,
         factors: SpringFactors = UNIT_FACTORS,
         step: float = PARAMETER_STEP,
+        machine: Machine | None = None,
     ) -> None:
         force = float(gauge_force_N)
         if not (np.isfinite(force) and force >= 0.0):
             raise GaugeForceError(f"the gauge force must be a finite, non-negative force [N], got {gauge_force_N}")
+        self._machine = machine
+        self._check_machine(geometry)
+        own = None if machine is None else machine.elastostatics
         self.gauge_force_N = force
-        self.factors = factors
+        self.factors = factors if own is None else own.factors
         self.step = float(step)
-        self._midline_models = _Models(geometry, factors, ())
+        self._midline_models = _Models(geometry, self.factors, (), own)
         self._node_models: _Models | None = None
         self._adopt(geometry)
+
+    def _check_machine(self, geometry: Geometry) -> None:
+        if self._machine is not None and self._machine.geometry != geometry:
+            raise OrthoglideError("a machine's elastic reading sensitivity follows the machine: move the machine (set_geometry)")
 
     def _adopt(self, geometry: Geometry) -> None:
         self.geometry = geometry
@@ -166,6 +200,7 @@ class ElasticReadingSensitivity:
         """
         if geometry == self.geometry:
             return
+        self._check_machine(geometry)
         nodes = self.bar_nodes
         self._adopt(geometry)
         self._midline_models.set_geometry(geometry)
@@ -184,7 +219,8 @@ class ElasticReadingSensitivity:
     def node_models(self) -> _Models:
         """The VJM models with bar nodes where the gauges touch (a gauge force only)."""
         if self._node_models is None:
-            self._node_models = _Models(self.geometry, self.factors, self.bar_nodes)
+            own = None if self._machine is None else gauge_node_model(self._machine)
+            self._node_models = _Models(self.geometry, self.factors, self.bar_nodes, own)
         return self._node_models
 
     # ---- equilibria -------------------------------------------------------------
@@ -310,30 +346,10 @@ class ElasticReadingSensitivity:
         :data:`NEGLIGIBLE_MULTIPLIER_N` (the geometric stiffness, ``|lambda|`` times the
         constraints' curvature, is then below 1e-10 of the springs').
 
-        One spare model per model set is moved in place to ``p + h``, then ``p - h``, one
-        parameter after the other.
+        Each model set's own model is moved in place to ``p + h``, then ``p - h``, one
+        parameter after the other, and moved back at the end (:meth:`_Models.perturbed`).
         """
-        k = len(names)
-        dF = [np.empty((c.models.base.solver.n_free + c.models.base.solver.n_rows, k)) for c, _ in cases]
-        dx_fixed = [np.empty((len(frames), 3, k)) for _, frames in cases]
-        groups = list({id(c.models): c.models for c, _ in cases}.values())
-        for j, name in enumerate(names):
-            value = self.geometry.parameter(name)
-            for sign in (1.0, -1.0):
-                perturbed = self.geometry.with_parameter(name, value + sign * self.step)
-                spares = {id(m): m.at("spare", perturbed) for m in groups}
-                weight = sign / (2.0 * self.step)
-                for (posture, frames), F, x in zip(cases, dF, dx_fixed):
-                    spare = spares[id(posture.models)]
-                    eq = posture.result.equilibrium
-                    q = np.asarray(eq.q)
-                    contribution_F = weight * spare.solver.kkt_residual(q, eq.multipliers, posture.loads)
-                    contribution_x = weight * _positions(spare, q, frames)
-                    if sign > 0.0:
-                        F[:, j], x[:, :, j] = contribution_F, contribution_x
-                    else:
-                        F[:, j] += contribution_F
-                        x[:, :, j] += contribution_x
+        dF, dx_fixed = self._fixed_partials(cases, names)
         out = []
         for (posture, frames), F, x, full in zip(cases, dF, dx_fixed, exact or [True] * len(cases)):
             base = posture.models.base
@@ -352,6 +368,36 @@ class ElasticReadingSensitivity:
             out.append(ends)
         return out
 
+    def _fixed_partials(
+        self, cases: Sequence[tuple[_Posture, Sequence[str]]], names: tuple[str, ...]
+    ) -> tuple[list[np.ndarray], list[np.ndarray]]:
+        """Per case, ``d kkt_residual / dp`` and ``d(frame positions) / dp`` at fixed ``(q, lambda)``
+        (central differences on the cases' own models, moved in place and moved back)."""
+        k = len(names)
+        dF = [np.empty((c.models.base.solver.n_free + c.models.base.solver.n_rows, k)) for c, _ in cases]
+        dx_fixed = [np.empty((len(frames), 3, k)) for _, frames in cases]
+        groups = list({id(c.models): c.models for c, _ in cases}.values())
+        with ExitStack() as stack:
+            movers = {id(m): stack.enter_context(m.perturbed()) for m in groups}
+            for j, name in enumerate(names):
+                value = self.geometry.parameter(name)
+                for sign in (1.0, -1.0):
+                    perturbed = self.geometry.with_parameter(name, value + sign * self.step)
+                    moved = {key: move(perturbed) for key, move in movers.items()}
+                    weight = sign / (2.0 * self.step)
+                    for (posture, frames), F, x in zip(cases, dF, dx_fixed):
+                        model = moved[id(posture.models)]
+                        eq = posture.result.equilibrium
+                        q = np.asarray(eq.q)
+                        contribution_F = weight * model.solver.kkt_residual(q, eq.multipliers, posture.loads)
+                        contribution_x = weight * _positions(model, q, frames)
+                        if sign > 0.0:
+                            F[:, j], x[:, :, j] = contribution_F, contribution_x
+                        else:
+                            F[:, j] += contribution_F
+                            x[:, :, j] += contribution_x
+        return dF, dx_fixed
+
 
 #: Per machine, its elastic reading sensitivities by gauge force (models kept across geometries).
 _BY_MACHINE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
@@ -361,13 +407,14 @@ def elastic_reading_sensitivity(machine: Machine, gauge_force_N: float = 0.0) ->
     """The elastic reading sensitivity at a machine's current geometry.
 
     Kept with the machine (one per gauge force) and moved in place to the machine's geometry
-    on each call, so that a fit through many geometries builds its VJM models once.
+    on each call. It uses the machine's own VJM models (its elastostatic model, and its gauge
+    node model with a gauge force), so that a fit through many geometries builds none.
     """
     force = float(gauge_force_N)
     kept = _BY_MACHINE.setdefault(machine, {})
     sensitivity = kept.get(force)
     if sensitivity is None:
-        sensitivity = kept[force] = ElasticReadingSensitivity(machine.geometry, force)
+        sensitivity = kept[force] = ElasticReadingSensitivity(machine.geometry, force, machine=machine)
     else:
         sensitivity.set_geometry(machine.geometry)
     return sensitivity

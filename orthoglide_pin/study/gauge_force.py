@@ -16,6 +16,7 @@ bar's own bending under the point force is that of beam theory.
 
 from __future__ import annotations
 
+import weakref
 from typing import NamedTuple
 
 import numpy as np
@@ -23,6 +24,7 @@ import numpy as np
 from ..machine.elastostatics import ElastostaticModel
 from ..machine.gauges import READINGS
 from ..machine.geometry import PROTOTYPE, Geometry
+from ..machine.machine import Machine
 from ..machine.postures import commanded_actuators
 
 _AXIS = {"x": 0, "y": 1, "z": 2}
@@ -51,12 +53,46 @@ def contact_fractions(geometry: Geometry) -> dict[str, float]:
     return {"Zero": 0.5, "Max": 0.5 + geometry.rho_max / geometry.L, "Min": 0.5 + geometry.rho_min / geometry.L}
 
 
-def gauge_force_bias(geometry: Geometry = PROTOTYPE, force_N: float = 1.0) -> list[GaugeForceBias]:
-    """The gauge-force bias of each of the paper's twelve observations, for a gauge force ``force_N``."""
+def contact_nodes(geometry: Geometry) -> tuple[float, ...]:
+    """The distinct contact fractions of :func:`contact_fractions`, increasing: the bar nodes of a gauge model."""
+    return tuple(sorted(set(contact_fractions(geometry).values())))
+
+
+#: Per machine, its VJM model with bar nodes at the gauges' contact points.
+_NODE_MODELS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def gauge_node_model(machine: Machine) -> ElastostaticModel:
+    """A machine's VJM model with bar nodes where its gauges touch, moved in place to its geometry.
+
+    Kept with the machine: built on first use, then moved (no build) on each call; built
+    again only when the contact points move (another ``L`` or actuator limits). The bar
+    nodes add spring joints, so it is a model of its own beside :attr:`Machine.elastostatics`.
+    """
+    geometry = machine.geometry
+    nodes = contact_nodes(geometry)
+    model = _NODE_MODELS.get(machine)
+    if model is None or model.vjm.bar_nodes != nodes:
+        model = _NODE_MODELS[machine] = ElastostaticModel(geometry, bar_nodes=nodes)
+    else:
+        model.set_geometry(geometry)
+    return model
+
+
+def gauge_force_bias(geometry: Geometry = PROTOTYPE, force_N: float = 1.0, machine: Machine | None = None) -> list[GaugeForceBias]:
+    """The gauge-force bias of each of the paper's twelve observations, for a gauge force ``force_N``.
+
+    ``machine``: a machine to move (in place) to ``geometry`` whose gauge node model
+    (:func:`gauge_node_model`) to use; default: a model built here.
+    """
     fractions = contact_fractions(geometry)
-    nodes = tuple(sorted(fractions.values()))
+    nodes = contact_nodes(geometry)
     node_of = {key: nodes.index(value) + 1 for key, value in fractions.items()}
-    model = ElastostaticModel(geometry, bar_nodes=nodes)
+    if machine is None:
+        model = ElastostaticModel(geometry, bar_nodes=nodes)
+    else:
+        machine.set_geometry(geometry)
+        model = gauge_node_model(machine)
     equilibria = {}
 
     def yielding(posture: str, leg: str, direction: int, where: str) -> tuple[float, float]:
@@ -77,7 +113,7 @@ def gauge_force_bias(geometry: Geometry = PROTOTYPE, force_N: float = 1.0) -> li
     return out
 
 
-def reading_bias(geometry: Geometry = PROTOTYPE, force_N: float = 1.0) -> np.ndarray:
+def reading_bias(geometry: Geometry = PROTOTYPE, force_N: float = 1.0, machine: Machine | None = None) -> np.ndarray:
     """The bias [m] of the paper's twelve readings (``READINGS`` order) for a gauge force ``force_N``.
 
     Each gauge's tip touches bar 1 of its leg and pushes along the gauge's +axis (the
@@ -85,4 +121,4 @@ def reading_bias(geometry: Geometry = PROTOTYPE, force_N: float = 1.0) -> np.nda
     compliance times the force, and the reading (posture minus Zero) by
     :attr:`GaugeForceBias.bias_m` of bar 1.
     """
-    return np.array([row.bias_m[0] for row in gauge_force_bias(geometry, force_N)])
+    return np.array([row.bias_m[0] for row in gauge_force_bias(geometry, force_N, machine)])

@@ -85,7 +85,7 @@ def section(context: ReportContext, settings: ReportSettings) -> Section:
     xs_mm, smallest = _map(context, settings.stiffness_grid)
     figure = "stiffness_map.png"
     plots.stiffness_map(xs_mm, xs_mm, smallest, context.folder / figure)
-    bias = gauge_force_bias(context.geometry, GAUGE_FORCE_N)
+    bias = gauge_force_bias(context.geometry, GAUGE_FORCE_N, machine=context.machine)
     sigma_um = context.sigma_mm * 1e3
     bias_rows = [
         [b.reading, b.posture, max(b.yield_at_zero_m) * 1e6, max(b.yield_at_posture_m) * 1e6, max(b.bias_m, key=abs) * 1e6] for b in bias
