@@ -260,34 +260,39 @@ class GaugeExperiment(NamedTuple):
         closure_residual_m: Largest closure residual over the postures [m].
         exact: True when every posture closed exactly.
         tcp: TCP of each posture, {posture key: position [m]}.
+        configurations: The closed configuration of each posture, {posture key: q (read-only)}
+            [m, rad]: what a reading Jacobian at the same geometry starts from.
     """
 
     readings: np.ndarray
     closure_residual_m: float
     exact: bool
     tcp: dict
+    configurations: dict | None = None
 
 
-def full_model_midlines(geometry: Geometry, design: ExperimentDesign, solver: ClosureSolver) -> tuple[Midlines, float, bool, dict]:
-    """Solve the full model at the design's postures; midline ends of every leg."""
+def full_model_midlines(geometry: Geometry, design: ExperimentDesign, solver: ClosureSolver) -> tuple[Midlines, float, bool, dict, dict]:
+    """Solve the full model at the design's postures: midline ends of every leg, the largest
+    closure residual, whether all closed exactly, the TCPs and the closed configurations."""
     nominal = PSSModel.from_geometry(geometry.nominal())
     omodel = solver.omodel
     data = omodel.model.createData()
-    midlines, tcp, worst, exact = {}, {}, 0.0, True
+    midlines, tcp, closed, worst, exact = {}, {}, {}, 0.0, True
     for key in design.postures:
         result = solver.solve(nominal.inverse_kinematics(posture_tcp(key)))
         worst, exact = max(worst, result.residual_m), exact and result.exact
         *ends, tcp[key] = frame_positions(omodel, data, result.q, *(f"{leg}_{end}" for leg in "xyz" for end in "BC"), "tcp")
         midlines[key] = {i: (ends[2 * i], ends[2 * i + 1]) for i in range(3)}
-    return midlines, worst, exact, tcp
+        closed[key] = result.q
+    return midlines, worst, exact, tcp, closed
 
 
 def full_model_readings(geometry: Geometry, solver: ClosureSolver | None = None, design: ExperimentDesign | None = None) -> GaugeExperiment:
     """Observations (default: the twelve readings) from the full multibody model."""
     solver = solver or ClosureSolver(OrthoglideModel.from_geometry(geometry))
     design = design or paper_design(geometry)
-    midlines, worst, exact, tcp = full_model_midlines(geometry, design, solver)
-    return GaugeExperiment(observations_from_midlines(design, midlines), worst, exact, tcp)
+    midlines, worst, exact, tcp, closed = full_model_midlines(geometry, design, solver)
+    return GaugeExperiment(observations_from_midlines(design, midlines), worst, exact, tcp, closed)
 
 
 def pss_midlines(geometry: Geometry, design: ExperimentDesign | None = None, with_jacobian: bool = False) -> Midlines:

@@ -36,7 +36,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import OrthoglideError
-from ..machine.gauges import ExperimentDesign, bar_surface_readings, full_model_readings, paper_design
+from ..machine.gauges import ExperimentDesign, bar_surface_readings, full_model_readings, observations_jacobian_from_midlines, paper_design
 from ..machine.geometry import Geometry
 from ..machine.machine import Machine
 from ..numbers import parse_decimal
@@ -309,8 +309,7 @@ class MeasurementModel:
         if self.gauge_model == "midline":
             if machine is None:
                 return ReadingSensitivity(geometry).jacobian(names, self.design(geometry))
-            machine.set_geometry(geometry)
-            return reading_sensitivity(machine).jacobian(names, self.design(geometry))
+            return self._machine_jacobian(geometry, names, machine)
         columns = []
         for name in names:
             value = geometry.parameter(name)
@@ -318,6 +317,22 @@ class MeasurementModel:
             down = self.readings(geometry.with_parameter(name, value - BAR_SURFACE_STEP), machine)
             columns.append((up - down) / (2.0 * BAR_SURFACE_STEP))
         return np.column_stack(columns)
+
+    def _machine_jacobian(self, geometry: Geometry, names: tuple[str, ...], machine: Machine) -> np.ndarray:
+        """The midline readings' Jacobian at ``geometry`` on ``machine``, from the closures of its readings.
+
+        A fit asks for the Jacobian where it has just asked for the readings: the machine
+        keeps that geometry's closed postures (:meth:`Machine.readings`, dropped when the
+        geometry changes), so the sensitivity starts from them instead of closing the
+        loops again (the same solver from the same warm start: the same configurations).
+        """
+        machine.set_geometry(geometry)
+        design = self.design(geometry)
+        closed = machine.readings(design).configurations
+        sensitivity = reading_sensitivity(machine)
+        C = sensitivity.coefficients(names)
+        midlines = {key: sensitivity.midline_jacobians(closed[key], C) for key in design.postures}
+        return observations_jacobian_from_midlines(design, midlines)
 
 
 def parse_header(lines: list[str], source: str = "readings") -> tuple[MeasurementModel | None, dict[str, str]]:
