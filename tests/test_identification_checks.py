@@ -188,4 +188,10 @@ def test_identification_errors_say_what_is_wrong(monkeypatch):
 
     monkeypatch.setattr(identification.scipy.optimize, "least_squares", lambda *args, **kwargs: Failed())
     with pytest.raises(OrthoglideError, match="nonlinear identification failed: the iteration cap was reached"):
+        identify_nonlinear(readings, "all", model="pss", method="lm")
+    with pytest.raises(OrthoglideError, match=r"method must be one of gauss-newton, lm, got 'trf'"):
+        identify_nonlinear(readings, "all", model="pss", method="trf")
+    # Gauss-Newton's cap: a residual that does not depend on the parameters never converges
+    monkeypatch.setattr(identification, "pss_readings", lambda g, design: np.random.default_rng(0).normal(0.0, 1e-3, 12))
+    with pytest.raises(OrthoglideError, match=r"nonlinear identification failed: .*(did not converge|lowers the cost)"):
         identify_nonlinear(readings, "all", model="pss")

@@ -2,8 +2,10 @@
 
 * :func:`identify_linear`: the pseudoinverse of a reading Jacobian (eq. 11 or the full
   model's), valid for small deviations from the geometry it was computed at;
-* :func:`identify_nonlinear`: ``scipy.optimize.least_squares`` fitting the full model's
-  (or the PSS model's) readings to the measured ones, with the exact Jacobian.
+* :func:`identify_nonlinear`: a least-squares fit of the full model's (or the PSS model's)
+  readings to the measured ones, with the exact Jacobian: Gauss-Newton
+  (:mod:`~orthoglide_pin.study.gauss_newton`, the default) or scipy's ``least_squares``
+  (MINPACK's Levenberg-Marquardt, the reference it is tested against).
 
 A parameter set the readings cannot identify raises :class:`IdentifiabilityError`
 naming the unidentifiable combination, instead of returning a number.
@@ -12,6 +14,8 @@ naming the unidentifiable combination, instead of returning a number.
 from __future__ import annotations
 
 import math
+import weakref
+from collections.abc import Callable
 from typing import NamedTuple
 
 import numpy as np
@@ -21,6 +25,7 @@ from ..errors import ActuatorRangeError, ClosureError, ElastostaticError, Geomet
 from ..machine.gauges import READINGS, ExperimentDesign, pss_readings, pss_readings_jacobian
 from ..machine.geometry import PROTOTYPE, SIX_PARAMETERS, Geometry
 from ..machine.machine import Machine
+from .gauss_newton import GaussNewtonError, gauss_newton
 from .identifiability import analyse, describe_direction, scale_to_boundary_units
 from .measurement_model import MeasurementModel, MeasurementModelError
 from .sensitivity import resolve_parameters
@@ -148,6 +153,90 @@ def identify_linear(
     return IdentificationResult(dict(zip(names, map(float, theta))), before, after, _with_parameters(start, names, theta), 1, J)
 
 
+#: The fit's methods: Gauss-Newton (:func:`~orthoglide_pin.study.gauss_newton.gauss_newton`) and
+#: scipy's MINPACK Levenberg-Marquardt (``least_squares(method="lm")``).
+METHODS = ("gauss-newton", "lm")
+#: Fit failures that mean the iterates left the machines the model describes.
+_OFF_MODEL = (GeometryError, ActuatorRangeError, UnreachableError, ClosureError, ElastostaticError)
+
+
+class _Model(NamedTuple):
+    """What a fit evaluates: predicted observations (before ``combine``) and their Jacobian.
+
+    ``final``: the Jacobian reported at the estimate when the iterations use another one.
+    ``key``: what the predictions depend on beside the geometry (None: not cached).
+    """
+
+    predict: Callable[[Geometry], np.ndarray]
+    derivative: Callable[[Geometry, tuple[str, ...]], np.ndarray]
+    final: Callable[[Geometry, tuple[str, ...]], np.ndarray] | None
+    key: tuple | None
+
+
+def _fit_model(model: str, closure: str, names: tuple[str, ...], measurement: MeasurementModel, machine: Machine | None) -> _Model:
+    if model == "pss":
+        extra = [n for n in names if n not in SIX_PARAMETERS]
+        if extra:
+            raise OrthoglideError(f"the PSS model has only the six parameters; not {', '.join(extra)}")
+        if measurement.gauge_model != "midline":
+            raise MeasurementModelError(f"the PSS model has no bar surface: it cannot fit {measurement.gauge_model} readings")
+
+        def pss_derivative(g: Geometry, names: tuple[str, ...]) -> np.ndarray:
+            return pss_readings_jacobian(g, measurement.design(g))[:, [SIX_PARAMETERS.index(n) for n in names]]
+
+        return _Model(lambda g: pss_readings(g, measurement.design(g)), pss_derivative, None, None)
+    if model == "full" and closure == "elastic":
+        from . import elastic_sensitivity
+
+        # The iterations' Jacobian leaves the gauge-force yields' geometric stiffness out (1e-7 m/m
+        # at 1 N); the reported one (for the covariance) is exact.
+        return _Model(
+            lambda g: elastic_sensitivity.measurement_readings(measurement, g, machine),
+            lambda g, names: elastic_sensitivity.measurement_jacobian(measurement, g, names, machine, exact_yields=False),
+            lambda g, names: elastic_sensitivity.measurement_jacobian(measurement, g, names, machine),
+            None,
+        )
+    if model == "full" and closure == "rigid":
+        return _Model(
+            lambda g: measurement.readings(g, machine),
+            lambda g, names: measurement.jacobian(g, names, machine),
+            None,
+            ("full", "rigid", measurement),
+        )
+    if model == "full":
+        raise OrthoglideError(f"closure must be 'elastic' or 'rigid', got {closure!r}")
+    raise OrthoglideError(f"model must be 'full' or 'pss', got {model!r}")
+
+
+#: Per machine: the start points of the rigid full-model fits it ran, ``(key, start) ->
+#: (predicted observations, {name: Jacobian column})``. Fits from one start (the nominal
+#: geometry of the report's examples, for several parameter sets and readings) share
+#: their first prediction and Jacobian, which depend on the start alone.
+_STARTS: weakref.WeakKeyDictionary[Machine, dict] = weakref.WeakKeyDictionary()
+#: Start points kept per machine (the oldest is dropped first).
+_STARTS_KEPT = 4
+
+
+def _start_point(fit: _Model, start: Geometry, names: tuple[str, ...], machine: Machine | None) -> tuple[np.ndarray, np.ndarray]:
+    """The prediction and the Jacobian at ``start`` (observations before ``combine``)."""
+    key = None if fit.key is None or machine is None else (fit.key, start)
+    try:
+        hash(key)
+    except TypeError:  # e.g. a measurement protocol: not cached
+        key = None
+    if key is None:
+        return fit.predict(start), fit.derivative(start, names)
+    starts = _STARTS.setdefault(machine, {})
+    predicted, columns = starts.pop(key, None) or (fit.predict(start), {})
+    missing = tuple(n for n in names if n not in columns)
+    if missing:
+        columns.update(zip(missing, fit.derivative(start, missing).T))
+    starts[key] = (predicted, columns)  # the most recent last
+    while len(starts) > _STARTS_KEPT:
+        del starts[next(iter(starts))]
+    return predicted.copy(), np.column_stack([columns[n] for n in names])
+
+
 def identify_nonlinear(
     readings: np.ndarray,
     names: tuple[str, ...] | str = SIX_PARAMETERS,
@@ -158,26 +247,33 @@ def identify_nonlinear(
     measurement: MeasurementModel | None = None,
     machine: Machine | None = None,
     closure: str = "rigid",
+    method: str = "gauss-newton",
 ) -> IdentificationResult:
-    """Fit the full (or PSS) model's readings to ``readings`` with scipy's least_squares.
+    """Fit the full (or PSS) model's readings to ``readings``: nonlinear least squares, exact Jacobian.
 
     Args:
         readings: The readings [m] (the twelve of the paper, or those of the measurement's protocol).
         names: Parameters to identify (the others stay at ``start``'s values).
         start: Start geometry (default: the prototype).
         model: ``"full"`` (closed-chain Pinocchio model) or ``"pss"`` (six parameters only).
-        tolerance: ``xtol``/``ftol``/``gtol`` of least_squares.
+        tolerance: Gauss-Newton's step test (scipy's ``xtol``), or ``xtol``/``ftol``/``gtol``
+            of least_squares.
         combine: Optional (m x 12) matrix of observed combinations of readings.
         measurement: How the readings were measured (gauge model, gauge position,
             strokes); default: midline gauges at the leg's middle, at the start
             geometry's actuator limits.
         machine: For the full model: a machine to move (in place) through the fit's
             geometries instead of building a model per evaluation; it is left at the
-            last geometry evaluated.
+            last geometry evaluated. It also keeps the rigid fits' start points (the
+            prediction and Jacobian at ``start``) for the next fit from the same start.
         closure: For the full model: ``"rigid"`` (the rigid closure, least squares where the
             loops cannot close; a gauge force is not modelled) or ``"elastic"`` (the
             elastostatic equilibria, :mod:`~orthoglide_pin.study.elastic_sensitivity`, with the
             measurement's gauge force as loads).
+        method: ``"gauss-newton"`` (:func:`~orthoglide_pin.study.gauss_newton.gauss_newton`:
+            few Jacobians, ends on a step at the estimate below the tolerance) or ``"lm"``
+            (scipy's ``least_squares``, MINPACK; its relative-cost stopping test leaves up to
+            2e-10 m in the paper's fits at ``tolerance=1e-12``).
 
     Raises:
         MeasurementModelError: the PSS model asked to fit bar-surface gauges, or the
@@ -185,56 +281,76 @@ def identify_nonlinear(
     """
     names = resolve_parameters(names)
     start = start or PROTOTYPE
-    final = None  # the Jacobian reported at the estimate, if not the iterations' one
+    if method not in METHODS:
+        raise OrthoglideError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
     measurement = measurement or MeasurementModel()
     measurement.check_geometry(start)
     S = _combination(combine, _count(measurement.design(start)))
     readings = check_readings(readings, S.shape[0])
-    if model == "pss":
-        extra = [n for n in names if n not in SIX_PARAMETERS]
-        if extra:
-            raise OrthoglideError(f"the PSS model has only the six parameters; not {', '.join(extra)}")
-        if measurement.gauge_model != "midline":
-            raise MeasurementModelError(f"the PSS model has no bar surface: it cannot fit {measurement.gauge_model} readings")
-        columns = [SIX_PARAMETERS.index(n) for n in names]
-        predict = lambda g: pss_readings(g, measurement.design(g))  # noqa: E731
-        derivative = lambda g: pss_readings_jacobian(g, measurement.design(g))[:, columns]  # noqa: E731
-    elif model == "full" and closure == "elastic":
-        from . import elastic_sensitivity
-
-        predict = lambda g: elastic_sensitivity.measurement_readings(measurement, g, machine)  # noqa: E731
-        # The iterations' Jacobian leaves the gauge-force yields' geometric stiffness out (1e-7 m/m
-        # at 1 N); the reported one (for the covariance) is exact.
-        derivative = lambda g: elastic_sensitivity.measurement_jacobian(measurement, g, names, machine, exact_yields=False)  # noqa: E731
-        final = lambda g: elastic_sensitivity.measurement_jacobian(measurement, g, names, machine)  # noqa: E731
-    elif model == "full" and closure == "rigid":
-        predict = lambda g: measurement.readings(g, machine)  # noqa: E731
-        derivative = lambda g: measurement.jacobian(g, names, machine)  # noqa: E731
-    elif model == "full":
-        raise OrthoglideError(f"closure must be 'elastic' or 'rigid', got {closure!r}")
-    else:
-        raise OrthoglideError(f"model must be 'full' or 'pss', got {model!r}")
-    require_identifiable(S @ derivative(start), names)
-    before = readings - S @ predict(start)
+    fit = _fit_model(model, closure, names, measurement, machine)
+    predicted, J0 = _start_point(fit, start, names, machine)
+    J0 = S @ J0
+    require_identifiable(J0, names)
+    before = readings - S @ predicted
 
     def residual(theta: np.ndarray) -> np.ndarray:
-        return S @ predict(_with_parameters(start, names, theta)) - readings
+        return S @ fit.predict(_with_parameters(start, names, theta)) - readings
 
     def jac(theta: np.ndarray) -> np.ndarray:
-        return S @ derivative(_with_parameters(start, names, theta))
+        return S @ fit.derivative(_with_parameters(start, names, theta), names)
 
     try:
-        fit = scipy.optimize.least_squares(
-            residual, np.zeros(len(names)), jac=jac, method="lm", xtol=tolerance, ftol=tolerance, gtol=tolerance
-        )
-    except (GeometryError, ActuatorRangeError, UnreachableError, ClosureError, ElastostaticError) as exc:
+        if method == "gauss-newton":
+            x0 = _pss_warm_start(readings, names, start, model, closure, tolerance, combine, measurement)
+            if x0 is None:
+                x0, r0, J = np.zeros(len(names)), -before, J0
+            else:
+                r0, J = residual(x0), jac(x0)
+            x, after, jacobian, evaluations = _gauss_newton(residual, jac, x0, r0, J, tolerance)
+        else:
+            x, after, jacobian, evaluations = _least_squares(residual, jac, len(names), tolerance)
+    except _OFF_MODEL as exc:
         raise IdentificationError(
             f"the fit left the machines the model can describe ({exc}): the readings are far from what the start "
             f"geometry predicts (largest |reading - prediction| {np.max(np.abs(before)) * 1e3:.3g} mm); "
             "check that the readings are differences in mm with the Zero posture, and their signs"
         ) from None
+    geometry = _with_parameters(start, names, x)
+    if fit.final is not None:
+        jacobian = S @ fit.final(geometry, names)
+    return IdentificationResult(dict(zip(names, map(float, x))), before, -after, geometry, evaluations, jacobian)
+
+
+def _pss_warm_start(readings, names, start, model, closure, tolerance, combine, measurement) -> np.ndarray | None:
+    """The PSS model's fit, where it is the full rigid model's: the full fit's first iterate, or None.
+
+    With only the six parameters of the paper, from a start that satisfies its assumptions,
+    every iterate does too, and there the full model's readings *are* the PSS model's
+    (eqs. 2-5; to 1e-17 m, the report's model validation): its fit (the stacked Gauss-Newton
+    of :mod:`~orthoglide_pin.study.batch_identification`, closed-form and nearly free) leaves
+    the full model a step of rounding size. The full model still decides: the
+    fit ends on its own Jacobian's step (:func:`~orthoglide_pin.study.gauss_newton.gauss_newton`).
+    """
+    pss = model == "full" and closure == "rigid" and measurement.gauge_model == "midline"
+    if not (pss and start.satisfies_paper_assumptions and all(n in SIX_PARAMETERS for n in names)):
+        return None
+    from .batch_identification import identify_pss_batch  # it imports this module
+
+    return identify_pss_batch(readings[None, :], names, start, measurement.design(start), combine, tolerance).parameters[0]
+
+
+def _gauss_newton(residual, jac, x0: np.ndarray, r0: np.ndarray, J0: np.ndarray, tolerance: float):
+    """Gauss-Newton from ``x0``: ``(x, residual, Jacobian at x, residual evaluations)``."""
+    try:
+        result = gauss_newton(residual, jac, x0, r0, J0, tolerance)
+    except GaussNewtonError as exc:
+        raise OrthoglideError(f"nonlinear identification failed: {exc}") from None
+    return result.x, result.residual, result.jacobian, result.evaluations
+
+
+def _least_squares(residual, jac, count: int, tolerance: float):
+    """Scipy's MINPACK Levenberg-Marquardt from the start: ``(x, residual, Jacobian at x, evaluations)``."""
+    fit = scipy.optimize.least_squares(residual, np.zeros(count), jac=jac, method="lm", xtol=tolerance, ftol=tolerance, gtol=tolerance)
     if not fit.success:
         raise OrthoglideError(f"nonlinear identification failed: {fit.message}")
-    geometry = _with_parameters(start, names, fit.x)
-    jacobian = jac(fit.x) if final is None else S @ final(geometry)
-    return IdentificationResult(dict(zip(names, map(float, fit.x))), before, -fit.fun, geometry, int(fit.nfev), jacobian)
+    return fit.x, fit.fun, jac(fit.x), int(fit.nfev)
