@@ -13,7 +13,7 @@ from orthoglide_pin.machine.model import OrthoglideModel
 from orthoglide_pin.machine.postures import tcp_position
 from orthoglide_pin.machine.pss import PSSModel
 from orthoglide_pin.study.accuracy import accuracy_map
-from orthoglide_pin.study.compensation import WorkspaceError, compensate
+from orthoglide_pin.study.compensation import WorkspaceError, commands, compensate
 
 #: Errors beyond the paper's assumptions: the PSS model is no longer the machine.
 TILTED = PROTOTYPE.replace(
@@ -129,6 +129,18 @@ def test_accuracy_map_of_the_nominal_controller_is_the_closed_form_error(rng):
     assert result.max == pytest.approx(norms.max(), abs=1e-12)
     assert result.rms == pytest.approx(np.sqrt(np.mean(norms**2)), abs=1e-12)
     np.testing.assert_allclose(result.per_axis_max, np.abs(expected).max(axis=0), atol=1e-12)
+
+
+def test_accuracy_map_of_a_tilted_controller_is_one_compensation_per_target():
+    """The map sends :func:`commands` (no nominal closure beside them): the same commands as
+    :func:`compensate`, and the actual machine's TCP at them, from a fresh model."""
+    actual, model = TILTED.nominal_with(drho=TILTED.drho, dL=TILTED.dL), TILTED
+    result = accuracy_map(Machine(actual), Machine(model), 3)
+    controller = Machine(model)
+    for target, error in zip(result.targets, result.errors):
+        rho = compensate(controller, target).rho
+        np.testing.assert_array_equal(commands(controller, target).rho, rho)
+        np.testing.assert_allclose(true_tcp(actual, rho) - target, error, rtol=0, atol=1e-12)
 
 
 def test_accuracy_command(capsys, tmp_path):

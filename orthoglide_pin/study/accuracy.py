@@ -2,7 +2,8 @@
 (the *model*) to command a machine that is another (the *actual* one).
 
 For each target TCP of a grid, the controller sends the commands that put the model's
-full closed-chain TCP on the target (:func:`~orthoglide_pin.study.compensation.compensate`);
+full closed-chain TCP on the target (:func:`~orthoglide_pin.study.compensation.commands`, those of
+:func:`~orthoglide_pin.study.compensation.compensate`);
 the actual machine closes its loops at those commands and its TCP lands off the target
 by the *error*. With the nominal geometry as model this is the machine's uncalibrated
 accuracy; with a calibrated file, what the calibration leaves; with a six-parameter
@@ -18,7 +19,7 @@ import numpy as np
 
 from ..machine.machine import Machine
 from ..machine.postures import tcp_position
-from .compensation import compensate, reachable, workspace_grid
+from .compensation import commands, reachable, workspace_grid
 
 
 class AccuracyMap(NamedTuple):
@@ -89,7 +90,7 @@ def accuracy_map(actual: Machine, model: Machine, n: int = 7, closure: str = "ri
     data = solver.data  # the solver's own pin.Data
     targets, errors = grid[inside], []
     for target in targets:
-        rho = compensate(model, target, closure=closure).rho
+        rho = commands(model, target, closure=closure).rho  # no nominal controller's closure: not mapped
         result = solver.solve(rho, allow_out_of_range=True)
         errors.append(tcp_position(solver.omodel, data, result.q) - target)
     return AccuracyMap(np.unique(grid[:, 0]), targets, np.array(errors).reshape(-1, 3), grid[~inside])

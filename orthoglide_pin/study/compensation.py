@@ -97,6 +97,36 @@ def compensate(machine: Machine, target: np.ndarray, label: str = "target", clos
     from ..machine.elastic_closure import closure_solver
 
     target = _point(target, label)
+    rho, error, iterations, exact = commands(machine, target, label, closure)
+    solver = closure_solver(machine, closure)
+    rho_nominal = machine.nominal_pss.inverse_kinematics(target, check_limits=False)
+    nominal = solver.solve(rho_nominal, allow_out_of_range=True)
+    nominal_error = float(np.linalg.norm(tcp_position(solver.omodel, solver.data, nominal.q) - target))
+    return Compensation(target, rho, rho_nominal, error, nominal_error, iterations, exact)
+
+
+class Commands(NamedTuple):
+    """The commands for one target, without the nominal controller's comparison.
+
+    Attributes:
+        rho: Actuator commands that put the model's TCP on the target [m].
+        tcp_error: ``|tcp(rho) - target|`` of the model (full closed-chain) [m].
+        iterations: Newton iterations taken (0: the PSS warm start was already there).
+        exact_closure: Whether the model closed exactly at ``rho``.
+    """
+
+    rho: np.ndarray
+    tcp_error: float
+    iterations: int
+    exact_closure: bool
+
+
+def commands(machine: Machine, target: np.ndarray, label: str = "target", closure: str = "rigid") -> Commands:
+    """The commands of :func:`compensate` alone (what an accuracy map sends), without the
+    nominal controller's closure beside them; arguments and errors as there."""
+    from ..machine.elastic_closure import closure_solver
+
+    target = _point(target, label)
     rho = check_reachable(machine, target, label)
     solver = closure_solver(machine, closure)
     omodel, data = solver.omodel, solver.data  # the solver's own pin.Data (a new one per target costs nv^3 memory)
@@ -113,10 +143,7 @@ def compensate(machine: Machine, target: np.ndarray, label: str = "target", clos
         machine.pss.check_actuators(rho)
     except ActuatorRangeError as exc:
         raise WorkspaceError(f"{label} {_mm(target)} mm is outside the workspace: {_limits_text(machine, exc.rho_m)}") from None
-    rho_nominal = machine.nominal_pss.inverse_kinematics(target, check_limits=False)
-    nominal = solver.solve(rho_nominal, allow_out_of_range=True)
-    nominal_error = float(np.linalg.norm(tcp_position(omodel, data, nominal.q) - target))
-    return Compensation(target, rho, rho_nominal, float(np.linalg.norm(error)), nominal_error, iteration, result.exact)
+    return Commands(rho, float(np.linalg.norm(error)), iteration, result.exact)
 
 
 def _rigid_tcp_jacobian(solver, q: np.ndarray) -> np.ndarray:
