@@ -300,7 +300,7 @@ def time_monte_carlo(trials: int, seed: int, sigma_mm: float = 0.01) -> dict:
     batch = identify_pss_batch(noisy, "all", start=PROTOTYPE, tolerance=1e-12)
     t_batch = time.perf_counter() - t0
     t0 = time.perf_counter()
-    one = [identify_nonlinear(y, "all", start=PROTOTYPE, model="pss", tolerance=1e-12) for y in noisy]
+    one = [identify_nonlinear(y, "all", start=PROTOTYPE, model="pss", tolerance=1e-12, method="lm") for y in noisy]
     t_scipy = time.perf_counter() - t0
     estimates = np.array([list(r.parameters.values()) for r in one])
     return {
@@ -310,6 +310,23 @@ def time_monte_carlo(trials: int, seed: int, sigma_mm: float = 0.01) -> dict:
         "max_difference_mm": float(np.max(np.abs(estimates - batch.parameters)) * 1e3),
         "iterations": float(batch.iterations.mean()),
     }
+
+
+def time_full_model_fits() -> dict:
+    """CPU time of the full model's nonlinear fits of the report's paper identification
+    (experiments 2 and 3, sets all, rho, L, from the nominal geometry, on one machine each):
+    Gauss-Newton (the default) and scipy's least_squares, one after the other."""
+    from orthoglide_pin.study.paper_data import experiment_readings
+
+    cases = [(experiment_readings(e) * 1e-3, spec) for e in (2, 3) for spec in ("all", "rho", "L")]
+    out = {}
+    for method in ("gauss-newton", "lm"):
+        machine = Machine(PROTOTYPE)
+        t0 = time.process_time()
+        out[method] = [identify_nonlinear(y, spec, start=PROTOTYPE, tolerance=1e-12, machine=machine, method=method) for y, spec in cases]
+        out[f"{method}_s"] = time.process_time() - t0
+    difference = max(max(abs(a.parameters[n] - b.parameters[n]) for n in a.parameters) for a, b in zip(out["gauss-newton"], out["lm"]))
+    return {"fits": len(cases), "gn_s": out["gauss-newton_s"], "lm_s": out["lm_s"], "max_difference_mm": difference * 1e3}
 
 
 def time_report(settings: ReportSettings, folder: Path | None = None) -> dict:
@@ -404,6 +421,7 @@ def run(
     update = time_machine_update([s.omodel.geometry for s, _ in err], repeat)
     vjm_update = time_vjm_update([s.omodel.geometry for s, _ in err], repeat)
     mc = time_monte_carlo(trials, seed)
+    fits = time_full_model_fits()
     rows = [
         {"what": "closure, six-parameter geometries (package)", "value": rate_six, "unit": "solves/s", "note": f"{it_six:.2f} iterations"},
         {
@@ -512,6 +530,13 @@ def run(
             "value": mc["scipy_s"],
             "unit": "s",
             "note": f"estimates differ by {mc['max_difference_mm']:.1e} mm (scipy's stopping test)",
+        },
+        {
+            "what": f"full-model fits of the paper's data ({fits['fits']}, the report's), Gauss-Newton, CPU",
+            "value": fits["gn_s"],
+            "unit": "s",
+            "note": f"{fits['lm_s'] / fits['gn_s']:.1f}x faster than scipy least_squares ({fits['lm_s']:.2f} s); estimates differ by "
+            f"{fits['max_difference_mm']:.1e} mm (scipy's stopping test)",
         },
     ]
     if report != "none":
