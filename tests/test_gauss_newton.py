@@ -116,6 +116,7 @@ def test_gauss_newton_on_a_curve_fit_matches_scipy():
     x0 = np.array([1.0, 0.5, 0.0])
     result = gauss_newton(residual, jacobian, x0, residual(x0), jacobian(x0), tolerance=1e-15)
     reference = scipy.optimize.least_squares(residual, x0, jac=jacobian, method="lm", xtol=1e-15, ftol=1e-15, gtol=1e-15)
+
     def step(x):  # one Gauss-Newton step at x: its distance to the optimum, about
         return np.linalg.norm(np.linalg.lstsq(jacobian(x), residual(x), rcond=None)[0])
 
