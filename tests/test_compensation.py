@@ -131,11 +131,15 @@ def test_accuracy_map_of_the_nominal_controller_is_the_closed_form_error(rng):
     np.testing.assert_allclose(result.per_axis_max, np.abs(expected).max(axis=0), atol=1e-12)
 
 
-def test_accuracy_map_of_a_tilted_controller_is_one_compensation_per_target():
-    """The map sends :func:`commands` (no nominal closure beside them): the same commands as
-    :func:`compensate`, and the actual machine's TCP at them, from a fresh model."""
-    actual, model = TILTED.nominal_with(drho=TILTED.drho, dL=TILTED.dL), TILTED
-    result = accuracy_map(Machine(actual), Machine(model), 3)
+@pytest.mark.parametrize(
+    "actual, model", [(TILTED.nominal_with(drho=TILTED.drho, dL=TILTED.dL), TILTED), (TILTED, TILTED.nominal_with(dL=TILTED.dL))]
+)
+def test_accuracy_map_is_one_compensation_per_target(actual, model):
+    """The map's commands are those of :func:`compensate` (Newton from eq. 3) and the errors the
+    actual machine's TCP there, from a fresh model; to 1e-12 m: the map starts Newton from a
+    fitted correction (a tilted model) or takes eq. (3) as it is (a six-parameter one), and
+    Newton's test stops within 1e-13 m of the target from any start."""
+    result = accuracy_map(Machine(actual), Machine(model), 4)
     controller = Machine(model)
     for target, error in zip(result.targets, result.errors):
         rho = compensate(controller, target).rho

@@ -19,7 +19,7 @@ import numpy as np
 
 from ..machine.machine import Machine
 from ..machine.postures import tcp_position
-from .compensation import commands, reachable, workspace_grid
+from .compensation import check_reachable, commands, reachable, workspace_grid
 
 
 class AccuracyMap(NamedTuple):
@@ -81,6 +81,12 @@ def accuracy_map(actual: Machine, model: Machine, n: int = 7, closure: str = "ri
     Targets the model cannot reach within its actuator limits are skipped (listed in
     ``outside``). ``closure`` (``"rigid"`` or ``"elastic"``) closes both machines' loops:
     the controller's inverse kinematics and the actual machine's TCP.
+
+    A rigid model within the paper's assumptions (only the six parameters off nominal) is
+    commanded by eq. (3), the PSS inverse kinematics: there it is the full model's (its loops
+    close exactly on the PSS solution), and Newton from it would stop before its first step.
+    Beyond them, Newton starts from eq. (3) plus the full model's correction to it, fitted
+    over the targets done so far (:class:`_Correction`).
     """
     from ..machine.elastic_closure import closure_solver
 
@@ -89,8 +95,49 @@ def accuracy_map(actual: Machine, model: Machine, n: int = 7, closure: str = "ri
     solver = closure_solver(actual, closure)
     data = solver.data  # the solver's own pin.Data
     targets, errors = grid[inside], []
+    correction = _Correction(model)
+    closed_form = closure == "rigid" and model.geometry.satisfies_paper_assumptions
     for target in targets:
-        rho = commands(model, target, closure=closure).rho  # no nominal controller's closure: not mapped
+        if closed_form:  # eq. (3) is the full model's inverse kinematics there (to 1e-17 m): Newton would take no step
+            rho = check_reachable(model, target)
+        else:  # no nominal controller's closure beside the commands: it is not mapped
+            rho = commands(model, target, closure=closure, initial=correction.guess(target)).rho
+            correction.add(target, rho)
         result = solver.solve(rho, allow_out_of_range=True)
         errors.append(tcp_position(solver.omodel, data, result.q) - target)
     return AccuracyMap(np.unique(grid[:, 0]), targets, np.array(errors).reshape(-1, 3), grid[~inside])
+
+
+class _Correction:
+    """Newton's warm start over a map: the PSS inverse kinematics plus an affine fit of what
+    the full model added to it at the targets done so far.
+
+    Beyond the paper's assumptions (actuator tilts) the full model's commands differ from the
+    PSS model's by about 1e-4 m, smoothly over the workspace; an affine fit of that
+    difference predicts it to about 1e-5 m, and Newton then needs one step fewer to reach
+    :data:`~orthoglide_pin.study.compensation.TCP_TOLERANCE` (a six-parameter model adds
+    nothing: its guess is the PSS one). Newton's stopping test is the same from any start.
+    """
+
+    def __init__(self, machine: Machine) -> None:
+        self._pss = machine.pss
+        self._features: list[list[float]] = []
+        self._offsets: list[np.ndarray] = []
+        self._coefficients: np.ndarray | None = None
+
+    def guess(self, target: np.ndarray) -> np.ndarray | None:
+        """The first Newton iterate for ``target`` [m], or None (the PSS one) before the first target."""
+        if self._coefficients is None:
+            return None
+        return self._pss.inverse_kinematics(target, check_limits=False) + np.array([1.0, *target]) @ self._coefficients
+
+    def add(self, target: np.ndarray, rho: np.ndarray) -> None:
+        """Record the full model's commands ``rho`` [m] for ``target`` and refit.
+
+        Until four targets span the space the fit is the minimum-norm one: exact along the
+        line or plane of the targets so far (where the grid's next target mostly is), flat
+        across it.
+        """
+        self._features.append([1.0, *target])
+        self._offsets.append(rho - self._pss.inverse_kinematics(target, check_limits=False))
+        self._coefficients = np.linalg.lstsq(np.array(self._features), np.array(self._offsets), rcond=None)[0]

@@ -121,13 +121,21 @@ class Commands(NamedTuple):
     exact_closure: bool
 
 
-def commands(machine: Machine, target: np.ndarray, label: str = "target", closure: str = "rigid") -> Commands:
+def commands(
+    machine: Machine, target: np.ndarray, label: str = "target", closure: str = "rigid", initial: np.ndarray | None = None
+) -> Commands:
     """The commands of :func:`compensate` alone (what an accuracy map sends), without the
-    nominal controller's closure beside them; arguments and errors as there."""
+    nominal controller's closure beside them; arguments and errors as there.
+
+    ``initial``: Newton's first iterate [m] (default: the PSS inverse kinematics of the
+    machine's geometry); Newton ends on the same TCP test from any start.
+    """
     from ..machine.elastic_closure import closure_solver
 
     target = _point(target, label)
     rho = check_reachable(machine, target, label)
+    if initial is not None:
+        rho = _point(initial, "initial commands")
     solver = closure_solver(machine, closure)
     omodel, data = solver.omodel, solver.data  # the solver's own pin.Data (a new one per target costs nv^3 memory)
     jacobian = _elastic_tcp_jacobian if closure == "elastic" else _rigid_tcp_jacobian
