@@ -209,3 +209,31 @@ def test_least_squares_closure_is_final_within_the_step_tolerance(rng):
         again = solver.solve_configuration(first.q)
         assert np.linalg.norm(again.q - first.q) < 2 * STEP_TOLERANCE
         assert again.residual_m == pytest.approx(first.residual_m, rel=1e-9)
+
+
+@pytest.mark.parametrize("tilted", [False, True])
+def test_many_postures_at_once_equal_one_solve_each(rng, tilted):
+    """solve_many (the PSS warm starts of all postures in one vectorised step, or given warm
+    starts) gives the closures of one solve per posture: exact and least-squares ones."""
+    geometry = random_six_parameters(rng)
+    if tilted:
+        geometry = geometry.replace(axis_tilt=tuple(tuple(np.radians(rng.uniform(-0.3, 0.3, 2))) for _ in range(3)))
+    solver = ClosureSolver(OrthoglideModel.from_geometry(geometry))
+    rhos = np.array([commanded_actuators(geometry, name) for name in POSTURES])
+    rhos = np.vstack([rhos, rhos[0] + rng.uniform(-0.02, 0.02, (5, 3))])
+    one = [solver.solve(rho) for rho in rhos]
+    np.testing.assert_allclose(solver.initial_guesses(rhos), [solver.initial_guess(rho) for rho in rhos], rtol=0, atol=1e-15)
+    many = solver.solve_many(rhos)
+    # from the closures themselves (a warm start a step tolerance away), and from a poor one
+    again = solver.solve_many(rhos, q0s=np.array([r.q for r in one]))
+    poor = solver.solve_many(rhos, q0s=np.array([r.q for r in one]) + rng.uniform(-1e-3, 1e-3, (len(rhos), solver.model.nq)))
+    for results in (many, again, poor):
+        for a, b in zip(one, results):
+            assert a.exact == b.exact == (not tilted)
+            if not a.exact:  # least squares: the same stationary residual
+                assert abs(a.residual_m - b.residual_m) < 1e-15
+            # the same start (rounding apart) gives the same closure; another start one
+            # within the tolerances (1e-12 m of residual, 1e-11 of step)
+            np.testing.assert_allclose(a.q, b.q, rtol=0, atol=1e-12 if results is many else 1e-10)
+    with pytest.raises(ActuatorRangeError):
+        solver.solve_many(np.vstack([rhos, [[geometry.L + 1.0, geometry.L, geometry.L]]]))

@@ -71,9 +71,14 @@ def test_rigid_poses_are_the_rigid_closure(rng):
     machine = _random_machine(rng)
     rhos = _random_postures(rng, machine, 4)
     poses = full_model_poses(machine, rhos, "rigid")
+    model, data = machine.model, machine.model.createData()
     for k, rho in enumerate(rhos):
         closure = machine.solver.solve(rho)
-        assert poses.rigid_residual_m[k] == closure.residual_m
+        # the same closure, from a warm start computed for all samples at once (rounding apart)
+        assert abs(poses.rigid_residual_m[k] - closure.residual_m) < 1e-15
+        np.testing.assert_allclose(poses.rigid_q[k], closure.q, rtol=0, atol=TOLERANCE_M)
+        pin.framesForwardKinematics(model, data, closure.q)
+        np.testing.assert_allclose(poses.tcp[k], data.oMf[machine.omodel.frame_id("tcp")].translation, rtol=0, atol=TOLERANCE_M)
     assert not np.allclose(poses.tcp, _one_at_a_time(machine, rhos)[0], rtol=0, atol=1e-9)  # over-constrained: they differ
 
 
@@ -159,3 +164,48 @@ def test_elastic_observations_from_the_equilibria(rng):
 def test_unknown_closure_is_one_clear_error():
     with pytest.raises(OrthoglideError, match="closure must be one of elastic, rigid"):
         full_model_poses(Machine(PROTOTYPE), np.zeros((1, 3)), "soft")
+
+
+FIELDS = ("max_tcp_difference_m", "max_orientation_error_rad", "max_reading_difference_m", "max_closure_residual_m")
+
+
+@pytest.mark.parametrize("tilted_base", [False, True])
+def test_beyond_assumptions_equals_one_cold_discrepancy_per_geometry(rng, tilted_base):
+    """The report's path (warm starts from the previous magnitude, rigid and elastic; the
+    twins' rigid misfits on a second machine; the postures' readings from the samples'
+    closures; cached samples) against one cold :func:`discrepancy` per geometry on a fresh
+    machine, on the prototype (twins) and on a random tilted base (no twins)."""
+    base = PROTOTYPE
+    if tilted_base:
+        base = PROTOTYPE.replace(
+            drho=tuple(rng.uniform(-1e-3, 1e-3, 3)), axis_tilt=tuple(tuple(np.radians(rng.uniform(-0.1, 0.1, 2))) for _ in range(3))
+        )
+    names = ("axis_tilt_x_a", "axis_tilt_y_a", "axis_offset_z_b", "revolute_tilt_z_x", "bar_diff_x", "bar_diff_y")
+    machine, rigid = Machine(base), Machine(base)
+    effects = beyond_assumptions(base, parameters=names, grid=2, machine=machine, closure="elastic", rigid_machine=rigid)
+    assert len(effects) == 3 * len(names)
+    assert (not tilted_base) == bool(cyclic_twins(base, 2))
+    for effect in effects:
+        name = effect.parameter
+        geometry = base.with_parameter(name, base.parameter(name) + from_boundary(name, effect.magnitude))
+        cold = discrepancy(geometry, 2, pss_geometry=base, closure="elastic")
+        for field in FIELDS:
+            assert abs(getattr(effect.discrepancy, field) - getattr(cold, field)) < TOLERANCE_M, (effect.parameter, effect.magnitude, field)
+        assert (effect.discrepancy.postures, effect.discrepancy.unreachable) == (cold.postures, cold.unreachable)
+    assert rigid._elastostatics is None  # the rigid machine never needed its elastostatic model
+
+
+def test_observations_from_known_poses_equal_new_closures(rng):
+    """Readings from the configurations of full_model_poses equal those of new closures,
+    where the rigid loops close (rigid rows) and where they miss (elastic rows); rigid
+    least-squares poses are not taken for the elastic closure."""
+    for errors in (False, True):
+        machine = _random_machine(rng, errors)
+        nominal = PSSModel.from_geometry(machine.geometry.nominal())
+        rhos = np.array([nominal.inverse_kinematics(posture_tcp(k)) for k in machine.design.postures])
+        rhos = np.vstack([_random_postures(rng, machine, 3), rhos])
+        fresh = full_model_observations(machine, closure="elastic")
+        for closure in ("elastic", "rigid"):
+            poses = full_model_poses(machine, rhos, closure)
+            known = full_model_observations(machine, closure="elastic", known=(rhos, poses))
+            np.testing.assert_allclose(known, fresh, rtol=0, atol=TOLERANCE_M)

@@ -103,6 +103,31 @@ class ClosureSolver(LoopClosureSolver):
         q = q.copy()
         return q
 
+    def initial_guesses(self, rhos: np.ndarray) -> np.ndarray:
+        """:meth:`initial_guess` at each row of ``rhos`` (N x 3) [m], in one vectorised step (N x nq).
+
+        The same formulas on arrays: the PSS solution of every row at once (a Python
+        :meth:`initial_guess` per row costs tens of microseconds, as much as the closure
+        of a posture where the loops close).
+
+        Raises:
+            UnreachableError: a row has no assembly.
+        """
+        if self.pss is None:
+            raise ClosureError("a warm start needs the geometry (or pass q0)", math.nan, self.tolerance)
+        geometry: Geometry = self.omodel.geometry  # type: ignore[assignment]
+        rhos = np.asarray(rhos, dtype=float).reshape(-1, 3)
+        p = self.pss.direct_kinematics(rhos, check_limits=False)
+        q = np.tile(self._guess, (len(rhos), 1))
+        for i in range(3):
+            a = rhos[:, i] + geometry.drho[i]
+            vx, va, vb = p[:, i] - a, p[:, (i + 1) % 3], p[:, (i + 2) % 3]
+            phi = np.arcsin(np.clip(vb / np.sqrt(vx * vx + va * va + vb * vb), -1.0, 1.0))
+            theta = np.arctan2(-va, -vx)
+            base = self._leg_base[i]
+            q[:, base : base + 6] = np.column_stack((rhos[:, i] - geometry.L, theta, phi, -phi, -theta, phi))
+        return q
+
     # ---- solve ---------------------------------------------------------------
     def solve(
         self,
@@ -110,6 +135,7 @@ class ClosureSolver(LoopClosureSolver):
         q0: np.ndarray | None = None,
         strict: bool = False,
         allow_out_of_range: bool = False,
+        guess: np.ndarray | None = None,
     ) -> ClosureResult:
         """Close all loops for actuator values ``rho`` (paper coordinates, m).
 
@@ -118,6 +144,11 @@ class ClosureSolver(LoopClosureSolver):
             q0: Warm start (full configuration); default: from the PSS solution.
             strict: Raise :class:`ClosureError` unless the closure is exact.
             allow_out_of_range: Accept actuator values outside the limits.
+            guess: The PSS warm start of ``rho`` (:meth:`initial_guess`), if the caller
+                has it already (:meth:`initial_guesses` of many postures); the start when
+                ``q0`` is None. With ``q0`` and ``guess`` both given, the assembly mode is
+                checked only if the closure ends farther than :data:`WARM_START_RADIUS`
+                from ``guess``.
 
         For a model without geometry (loaded from files), ``rho`` is written to the
         actuated joints as is.
@@ -131,17 +162,40 @@ class ClosureSolver(LoopClosureSolver):
                 than the prototype's.
         """
         rho = checked_actuators(rho, None if allow_out_of_range else self.pss)
-        q = self.initial_guess(rho) if q0 is None else np.array(q0, dtype=float)
+        if q0 is None and guess is None:
+            guess = self.initial_guess(rho)
+        q = np.array(guess if q0 is None else q0, dtype=float)
         q[self.omodel.actuated] = rho - self.omodel.geometry.L if self.omodel.geometry is not None else rho
-        start = q.copy()
+        start = q if guess is None else guess
         result = self.solve_configuration(q, strict=strict)
         # From the PSS warm start (the prototype's mode by construction), a closure that
         # stayed within WARM_START_RADIUS of it cannot be the other mode, hundreds of mm away:
-        # the check is needed only after a given start or a long way from the warm start.
+        # the check is needed only after a start of unknown mode or a long way from the warm start.
         moved = float(np.max(np.abs(result.q - start)))
-        if self.pss is not None and (q0 is not None or moved > WARM_START_RADIUS):
+        if self.pss is not None and ((q0 is not None and guess is None) or moved > WARM_START_RADIUS):
             self._check_assembly_mode(rho, result)
         return result
+
+    def solve_many(self, rhos: np.ndarray, q0s: np.ndarray | None = None, strict: bool = False) -> list[ClosureResult]:
+        """:meth:`solve` at each row of ``rhos`` (N x 3) [m], the PSS warm starts computed at once.
+
+        Args:
+            rhos: Actuator values, N x 3 [m].
+            q0s: Warm starts (N x nq, e.g. the closures of a nearby geometry); default: the
+                PSS warm starts. Either way a closure that ends farther than
+                :data:`WARM_START_RADIUS` from its PSS warm start has its assembly mode checked.
+            strict: As in :meth:`solve`.
+
+        Raises:
+            As :meth:`solve`, at the first row that fails.
+        """
+        rhos = np.asarray(rhos, dtype=float).reshape(-1, 3)
+        for rho in rhos:
+            checked_actuators(rho, self.pss)
+        guesses = self.initial_guesses(rhos)
+        if q0s is None:
+            return [self.solve(rho, strict=strict, guess=guess) for rho, guess in zip(rhos, guesses)]
+        return [self.solve(rho, q0, strict=strict, guess=guess) for rho, q0, guess in zip(rhos, q0s, guesses)]
 
     def _check_assembly_mode(self, rho: np.ndarray, result: ClosureResult) -> None:
         """Raise :class:`AssemblyModeError` if the closure is nearer the PSS model's other mode."""

@@ -35,10 +35,22 @@ def workspace_samples(geometry: Geometry, grid: int = 3) -> np.ndarray:
     """Actuator values [m] (N x 3): a grid of the actuator box and the seven postures."""
     if grid < 2:
         raise ValueError("grid must be at least 2")
-    axis = geometry.L + np.linspace(geometry.rho_min, geometry.rho_max, grid)
-    box = np.array(list(itertools.product(axis, axis, axis)))
-    postures = np.array([commanded_actuators(geometry, name) for name in POSTURES])
-    return np.vstack([box, postures])
+    # Only the nominal L and limits set the samples (the postures are commanded by the
+    # nominal machine): every error-parameter variant of a geometry shares them.
+    key = (geometry.L, geometry.rho_min, geometry.rho_max, grid)
+    samples = _WORKSPACE_SAMPLES.get(key)
+    if samples is None:
+        axis = geometry.L + np.linspace(geometry.rho_min, geometry.rho_max, grid)
+        box = np.array(list(itertools.product(axis, axis, axis)))
+        postures = np.array([commanded_actuators(geometry, name) for name in POSTURES])
+        if len(_WORKSPACE_SAMPLES) > 64:
+            _WORKSPACE_SAMPLES.clear()
+        samples = _WORKSPACE_SAMPLES[key] = np.vstack([box, postures])
+    return samples.copy()
+
+
+#: :func:`workspace_samples` by (L, rho_min, rho_max, grid).
+_WORKSPACE_SAMPLES: dict[tuple, np.ndarray] = {}
 
 
 def reachable_samples(geometry: Geometry, grid: int = 3) -> tuple[np.ndarray, int]:
@@ -51,15 +63,27 @@ def reachable_samples(geometry: Geometry, grid: int = 3) -> tuple[np.ndarray, in
     Raises:
         UnreachableError: a calibration posture does not assemble, or no grid point does.
     """
-    samples = workspace_samples(geometry, grid)
-    ok = PSSModel.from_geometry(geometry).assembles(samples)
-    postures = ok[-len(POSTURES) :]
-    if not np.all(postures):
-        missing = [name for name, fine in zip(POSTURES, postures) if not fine]
-        raise UnreachableError(f"calibration posture(s) {', '.join(missing)} have no assembly for this geometry")
-    if not np.any(ok[: -len(POSTURES)]):
-        raise UnreachableError(f"no point of the {grid}^3 grid of the actuator box assembles for this geometry")
-    return samples[ok], int(np.count_nonzero(~ok))
+    pss = PSSModel.from_geometry(geometry)
+    # The PSS model's parameters are the key: the error parameters do not change them.
+    key = (pss.leg_lengths, pss.drho, geometry.L, geometry.rho_min, geometry.rho_max, grid)
+    found = _REACHABLE_SAMPLES.get(key)
+    if found is None:
+        samples = workspace_samples(geometry, grid)
+        ok = pss.assembles(samples)
+        postures = ok[-len(POSTURES) :]
+        if not np.all(postures):
+            missing = [name for name, fine in zip(POSTURES, postures) if not fine]
+            raise UnreachableError(f"calibration posture(s) {', '.join(missing)} have no assembly for this geometry")
+        if not np.any(ok[: -len(POSTURES)]):
+            raise UnreachableError(f"no point of the {grid}^3 grid of the actuator box assembles for this geometry")
+        if len(_REACHABLE_SAMPLES) > 256:  # a long study of random geometries: start again
+            _REACHABLE_SAMPLES.clear()
+        found = _REACHABLE_SAMPLES[key] = (samples[ok], int(np.count_nonzero(~ok)))
+    return found[0].copy(), found[1]
+
+
+#: :func:`reachable_samples` by the PSS model's parameters and the grid.
+_REACHABLE_SAMPLES: dict[tuple, tuple[np.ndarray, int]] = {}
 
 
 class Discrepancy(NamedTuple):
@@ -119,6 +143,7 @@ def _discrepancy(
     machine: Machine | None,
     closure: str,
     deformations: np.ndarray | None = None,
+    rigid_starts: np.ndarray | None = None,
 ) -> tuple[Discrepancy, FullModelPoses]:
     pss_geometry = pss_geometry or geometry
     pss = PSSModel.from_geometry(pss_geometry)
@@ -128,9 +153,12 @@ def _discrepancy(
     samples, unreachable = reachable_samples(geometry, grid)
     if deformations is not None and len(deformations) != len(samples):
         deformations = None
-    poses = full_model_poses(machine, samples, closure, deformations=deformations)
+    if rigid_starts is not None and len(rigid_starts) != len(samples):
+        rigid_starts = None
+    poses = full_model_poses(machine, samples, closure, deformations=deformations, rigid_starts=rigid_starts)
     tcp_diff = float(np.max(np.linalg.norm(poses.tcp - pss.direct_kinematics(samples), axis=1)))
-    readings = full_model_observations(machine, closure=closure)
+    # the seven postures are among the samples: their closures are not solved again
+    readings = full_model_observations(machine, closure=closure, known=(samples, poses))
     reading_diff = float(np.max(np.abs(readings - pss_readings(pss_geometry))))
     result = Discrepancy(
         tcp_diff, float(np.max(poses.rotation_rad)), float(np.max(poses.rigid_residual_m)), reading_diff, len(samples), unreachable
@@ -197,44 +225,62 @@ def beyond_assumptions(
     progress=None,
     machine: Machine | None = None,
     closure: str = "rigid",
+    rigid_machine: Machine | None = None,
 ) -> list[ErrorEffect]:
     """Discrepancy caused by each error parameter alone, at each magnitude.
 
     One machine (``machine``, or one built here) is moved through the geometries;
-    ``closure`` as in :func:`discrepancy`. With the elastic closure, each magnitude's
-    equilibria start from the previous magnitude's deformations scaled to the new
-    magnitude (the deformation is nearly proportional to a small error), and on a
-    cyclically symmetric ``base`` an error on the Y or Z leg takes the elastostatic
-    figures of its X-leg twin (:func:`cyclic_twins`) and solves only its rigid closure
-    residual.
+    ``closure`` as in :func:`discrepancy`. Each magnitude's closures start from the
+    previous magnitude's, their offsets from the PSS warm start scaled to the new
+    magnitude (the offsets are nearly proportional to a small error): the rigid closures
+    and, with the elastic closure, the elastostatic deformations. On a cyclically
+    symmetric ``base`` with the elastic closure, an error on the Y or Z leg takes the
+    elastostatic figures of its X-leg twin (:func:`cyclic_twins`) and solves only its
+    rigid closure residual, on ``rigid_machine`` if given (a machine whose elastostatic
+    model is never needed is cheaper to move), else on ``machine``.
     """
     magnitudes = magnitudes or DEFAULT_MAGNITUDES
     machine = machine or Machine(base)
     twins = cyclic_twins(base, grid) if closure == "elastic" else {}
+    rigid_machine = rigid_machine or machine
     done: dict[tuple[str, float], Discrepancy] = {}
     out = []
     for name in parameters:
         unit = parameter_unit(name)
-        previous: tuple[float, FullModelPoses] | None = None
+        previous: tuple[float, FullModelPoses] | None = None  # this parameter's last magnitude
         for value in magnitudes[unit]:
             geometry = base.with_parameter(name, base.parameter(name) + from_boundary(name, value))
+            ratio = value / previous[0] if previous is not None and previous[0] != 0.0 else None
             twin = done.get((twins.get(name, ""), value))
             if twin is not None:
-                done[(name, value)] = effect = _with_rigid_misfit(twin, geometry, grid, machine)
-                out.append(ErrorEffect(name, value, unit, effect))
-                if progress is not None:
-                    progress()
-                continue
-            guess = None
-            if previous is not None and previous[1].deformation is not None and previous[0] != 0.0:
-                guess = previous[1].deformation * (value / previous[0])
-            effect, poses = _discrepancy(geometry, grid, base, machine, closure, guess)
+                starts = _scaled_rigid(rigid_machine, geometry, grid, previous, ratio)
+                effect, poses = _with_rigid_misfit(twin, geometry, grid, rigid_machine, starts)
+            else:
+                guess = None
+                if ratio is not None and previous[1].deformation is not None:  # type: ignore[index]
+                    guess = previous[1].deformation * ratio  # type: ignore[index]
+                starts = _scaled_rigid(machine, geometry, grid, previous, ratio)
+                effect, poses = _discrepancy(geometry, grid, base, machine, closure, guess, starts)
             done[(name, value)] = effect
             previous = (value, poses)
             out.append(ErrorEffect(name, value, unit, effect))
             if progress is not None:
                 progress()
     return out
+
+
+def _scaled_rigid(
+    machine: Machine, geometry: Geometry, grid: int, previous: tuple[float, FullModelPoses] | None, ratio: float | None
+) -> np.ndarray | None:
+    """Warm starts of ``geometry``'s rigid closures: the previous magnitude's offsets from the PSS start times ``ratio``."""
+    if previous is None or ratio is None or previous[1].rigid_q is None:
+        return None
+    machine.set_geometry(geometry)
+    samples, _ = reachable_samples(geometry, grid)
+    if len(samples) != len(previous[1].rigid_q):
+        return None
+    guesses = machine.solver.initial_guesses(samples)  # the same PSS model: the error parameters are not its six
+    return guesses + (previous[1].rigid_q - guesses) * ratio
 
 
 def cyclic_twins(geometry: Geometry, grid: int) -> dict[str, str]:
@@ -262,9 +308,12 @@ def cyclic_twins(geometry: Geometry, grid: int) -> dict[str, str]:
     return {names[leg]: names[0] for names in legs.values() for leg in (1, 2)}
 
 
-def _with_rigid_misfit(twin: Discrepancy, geometry: Geometry, grid: int, machine: Machine) -> Discrepancy:
-    """``twin``'s elastostatic figures with ``geometry``'s own rigid closure residual (not symmetric)."""
+def _with_rigid_misfit(
+    twin: Discrepancy, geometry: Geometry, grid: int, machine: Machine, rigid_starts: np.ndarray | None = None
+) -> tuple[Discrepancy, FullModelPoses]:
+    """``twin``'s elastostatic figures with ``geometry``'s own rigid closure residual (not symmetric), and those rigid poses."""
     machine.set_geometry(geometry)
     samples, unreachable = reachable_samples(geometry, grid)
-    residual = max(machine.solver.solve(rho).residual_m for rho in samples)
-    return twin._replace(max_closure_residual_m=residual, postures=len(samples), unreachable=unreachable)
+    poses = full_model_poses(machine, samples, "rigid", rigid_starts=rigid_starts)
+    residual = float(np.max(poses.rigid_residual_m))
+    return twin._replace(max_closure_residual_m=residual, postures=len(samples), unreachable=unreachable), poses

@@ -19,16 +19,21 @@ the result against one cold elastostatic solve per sample.
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 import pinocchio as pin
 
+from ..closedchain.closure import EXACT_TOLERANCE
 from ..errors import ElastostaticError, OrthoglideError
+from ..machine.closure import checked_actuators
 from ..machine.gauges import ExperimentDesign, observations_from_midlines, posture_tcp
 from ..machine.machine import Machine
 from ..machine.pss import PSSModel
-from ..machine.vjm import initial_guess
+from ..machine.vjm import guess_indices, initial_guess
+
+if TYPE_CHECKING:
+    from ..machine.elastostatics import ElastostaticModel
 
 #: The closures of the full model; the first is the default of the report.
 CLOSURES = ("elastic", "rigid")
@@ -43,9 +48,15 @@ class FullModelPoses(NamedTuple):
         rigid_residual_m: Residual of the rigid closure (N) [m]: zero where the rigid
             loops close, the misfit the elastic closure absorbs by deforming elsewhere.
         deformation: Elastostatic configuration minus its PSS guess (N x nq of the VJM
-            model; zero rows where the rigid closure is exact or with the rigid closure):
-            a warm start for a nearby geometry at the same actuator values.
+            model; zero rows where the rigid closure is exact; None with the rigid closure
+            or where no sample needed the elastostatic equilibrium): a warm start for a
+            nearby geometry at the same actuator values.
         elastic_solves: How many samples needed the elastostatic Newton iteration.
+        rigid_q: Rigid closures (N x nq of the tree model) [m, rad], NaN rows where the
+            rigid closure was not solved: a warm start for a nearby geometry's closures.
+        elastic_q: Elastostatic equilibria (N x nq of the VJM model) [m, rad], NaN rows
+            where the rigid closure answered; None with the rigid closure. The pose of a
+            sample is that of its ``elastic_q`` row where it is finite, else of ``rigid_q``.
     """
 
     tcp: np.ndarray
@@ -53,6 +64,8 @@ class FullModelPoses(NamedTuple):
     rigid_residual_m: np.ndarray
     deformation: np.ndarray | None
     elastic_solves: int
+    rigid_q: np.ndarray | None = None
+    elastic_q: np.ndarray | None = None
 
 
 def check_closure(closure: str) -> str:
@@ -70,11 +83,13 @@ def full_model_poses(
     along_line: bool = False,
     force_elastic: bool = False,
     rigid_residuals: bool = True,
+    rigid_starts: np.ndarray | None = None,
 ) -> FullModelPoses:
     """TCP and platform rotation of the full model at each row of ``rhos`` [m].
 
     Args:
-        machine: The machine (at the geometry to evaluate).
+        machine: The machine (at the geometry to evaluate). Its elastostatic model is
+            used (and built) only if a rigid closure misses.
         rhos: Actuator values, N x 3 [m] (paper coordinates).
         closure: ``"elastic"`` or ``"rigid"``.
         deformations: Elastic closure: predicted deformation per sample (N x nq of the
@@ -88,6 +103,9 @@ def full_model_poses(
             residual is a result). With False, once a rigid closure misses, the later
             samples go straight to the elastostatic equilibrium (the same answer, without
             the rigid solve) and their ``rigid_residual_m`` is NaN.
+        rigid_starts: Warm starts of the rigid closures (N x nq of the tree model, e.g.
+            the :attr:`FullModelPoses.rigid_q` of a nearby geometry, NaN rows for none);
+            default: the PSS warm start.
 
     Raises:
         ActuatorRangeError, UnreachableError, ClosureError, ElastostaticError: as the
@@ -97,54 +115,84 @@ def full_model_poses(
     rhos = np.atleast_2d(np.asarray(rhos, dtype=float))
     n = len(rhos)
     solver = machine.solver
-    model, data = solver.model, solver.model.createData()
+    for rho in rhos:  # the range errors first, as one solve per sample raises them
+        checked_actuators(rho, solver.pss)
+    guesses = solver.initial_guesses(rhos)  # the PSS warm starts of all samples in one step
+    model, data = solver.model, solver.data
     tcp_id = solver.omodel.frame_id("tcp")
     tcp, angle, residual = np.zeros((n, 3)), np.zeros(n), np.zeros(n)
+    rigid_q = np.full((n, model.nq), np.nan)
     elastic = closure == "elastic"
-    model_e = machine.elastostatics if elastic else None
-    deformation = np.zeros((n, model_e.model.nq)) if model_e is not None else None
-    tcp_e = model_e.frame_id("tcp") if model_e is not None else 0
+    model_e = None  # the VJM model, fetched at the first sample that needs it
+    deformation = elastic_q = None
     solves = 0
     skip_rigid = False  # elastic, rigid_residuals=False, after the first rigid miss
     for k, rho in enumerate(rhos):
         if skip_rigid:
             residual[k] = np.nan
         else:
-            rigid = solver.solve(rho)
-            residual[k] = rigid.residual_m
-            if model_e is None or (rigid.exact and not force_elastic):
+            start = rigid_starts[k] if rigid_starts is not None and not np.isnan(rigid_starts[k, 0]) else None
+            rigid = solver.solve(rho, start, guess=guesses[k])
+            residual[k], rigid_q[k] = rigid.residual_m, rigid.q
+            if not elastic or (rigid.exact and not force_elastic):
                 pin.forwardKinematics(model, data, rigid.q)
                 placement = pin.updateFramePlacement(model, data, tcp_id)
                 tcp[k], angle[k] = placement.translation, np.linalg.norm(pin.log3(placement.rotation))
                 continue
             skip_rigid = not rigid_residuals and not rigid.exact
-        guess = initial_guess(model_e.vjm, rho)  # holds the actuators; deformations leave them at zero
-        if deformations is not None:
-            start = guess + deformations[k]
-        elif along_line and k >= 2 and solves >= 2:
-            start = guess + 2.0 * deformation[k - 1] - deformation[k - 2]  # type: ignore[index]
-        elif along_line and k >= 1 and solves >= 1:
-            start = guess + deformation[k - 1]  # type: ignore[index]
-        else:
-            start = guess
-        # The equilibrium only (ElastostaticModel.solve also derives the internal forces).
-        try:
-            q = model_e.solver.solve(start).q
-        except ElastostaticError as exc:
-            raise ElastostaticError(f"rho = {np.round(rho * 1e3, 6).tolist()} mm: {exc}") from None
+        if model_e is None:
+            model_e = machine.elastostatics
+            deformation, elastic_q = np.zeros((n, model_e.model.nq)), np.full((n, model_e.model.nq), np.nan)
+            tcp_e, indices = model_e.frame_id("tcp"), guess_indices(model_e.vjm)
+        guess = initial_guess(model_e.vjm, rho, indices)  # holds the actuators; deformations leave them at zero
+        q = _equilibrium(model_e, rho, guess, k, deformations, deformation if along_line else None, solves)
         solves += 1
         deformation[k] = q - guess  # type: ignore[index]
+        elastic_q[k] = q  # type: ignore[index]
         pin.forwardKinematics(model_e.model, model_e.data, q)
         placement = pin.updateFramePlacement(model_e.model, model_e.data, tcp_e)
         tcp[k], angle[k] = placement.translation, np.linalg.norm(pin.log3(placement.rotation))
-    return FullModelPoses(tcp, angle, residual, deformation, solves)
+    return FullModelPoses(tcp, angle, residual, deformation, solves, rigid_q, elastic_q)
 
 
-def full_model_observations(machine: Machine, design: ExperimentDesign | None = None, closure: str = "elastic") -> np.ndarray:
+def _equilibrium(
+    model_e: ElastostaticModel,
+    rho: np.ndarray,
+    guess: np.ndarray,
+    k: int,
+    deformations: np.ndarray | None,
+    line: np.ndarray | None,
+    solves: int,
+) -> np.ndarray:
+    """The unloaded equilibrium at ``rho`` from the warm start of :func:`full_model_poses` (``guess``: the PSS one)."""
+    if deformations is not None:
+        start = guess + deformations[k]
+    elif line is not None and k >= 2 and solves >= 2:
+        start = guess + 2.0 * line[k - 1] - line[k - 2]
+    elif line is not None and k >= 1 and solves >= 1:
+        start = guess + line[k - 1]
+    else:
+        start = guess
+    # The equilibrium only (ElastostaticModel.solve also derives the internal forces).
+    try:
+        return model_e.solver.solve(start).q
+    except ElastostaticError as exc:
+        raise ElastostaticError(f"rho = {np.round(rho * 1e3, 6).tolist()} mm: {exc}") from None
+
+
+def full_model_observations(
+    machine: Machine,
+    design: ExperimentDesign | None = None,
+    closure: str = "elastic",
+    known: tuple[np.ndarray, FullModelPoses] | None = None,
+) -> np.ndarray:
     """The observations of ``design`` (default: the paper's twelve readings) by the full model [m].
 
     Rigid: :meth:`Machine.readings`. Elastic: the midline ends of the elastostatic
     equilibrium at the design's postures (the rigid ones where the rigid loops close).
+    ``known``: actuator values (N x 3) [m] and their :func:`full_model_poses` (elastic, on
+    this machine at its current geometry): a design posture commanded at one of those
+    values takes its configuration from there instead of closing the loops again.
     """
     check_closure(closure)
     design = design or machine.design
@@ -152,23 +200,43 @@ def full_model_observations(machine: Machine, design: ExperimentDesign | None = 
         return machine.readings(design).readings
     nominal = PSSModel.from_geometry(machine.geometry.nominal())
     solver = machine.solver
-    model_e = machine.elastostatics
     midlines = {}
     frames = [f"{leg}_{end}" for leg in "xyz" for end in "BC"]
     for key in design.postures:
         rho = nominal.inverse_kinematics(posture_tcp(key))
-        rigid = solver.solve(rho)
-        if rigid.exact:
-            model, data = solver.model, solver.model.createData()
-            pin.framesForwardKinematics(model, data, rigid.q)
-            ends = [data.oMf[solver.omodel.frame_id(f)].translation.copy() for f in frames]
+        q_rigid, q_elastic = _known_configuration(known, rho)
+        if q_rigid is None and q_elastic is None:
+            rigid = solver.solve(rho)
+            if rigid.exact:
+                q_rigid = rigid.q
+            else:
+                q_elastic = machine.elastostatics.solve(rho).q
+        if q_elastic is None:
+            model, data, frame_id = solver.model, solver.data, solver.omodel.frame_id
+            q = q_rigid
         else:
-            result = model_e.solve(rho)
-            model, data = model_e.model, model_e.data
-            pin.framesForwardKinematics(model, data, result.q)
-            ends = [data.oMf[model_e.frame_id(f)].translation.copy() for f in frames]
+            model_e = machine.elastostatics
+            model, data, frame_id = model_e.model, model_e.data, model_e.frame_id
+            q = q_elastic
+        pin.framesForwardKinematics(model, data, q)
+        ends = [data.oMf[frame_id(f)].translation.copy() for f in frames]
         midlines[key] = {i: (ends[2 * i], ends[2 * i + 1]) for i in range(3)}
     return observations_from_midlines(design, midlines)
+
+
+def _known_configuration(known: tuple[np.ndarray, FullModelPoses] | None, rho: np.ndarray) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """(rigid closure, elastostatic equilibrium) of ``known`` at exactly ``rho``, the one that gave the pose; (None, None) if unknown."""
+    if known is None or known[1].rigid_q is None:
+        return None, None
+    rhos, poses = known
+    rows = np.flatnonzero(np.all(rhos == rho, axis=1))
+    if rows.size == 0:
+        return None, None
+    k = int(rows[0])
+    if poses.elastic_q is not None and np.isfinite(poses.elastic_q[k, 0]):
+        return None, poses.elastic_q[k]
+    exact = poses.rigid_residual_m[k] < EXACT_TOLERANCE  # False for NaN (not solved)
+    return (poses.rigid_q[k], None) if exact else (None, None)
 
 
 __all__ = ["CLOSURES", "FullModelPoses", "check_closure", "full_model_observations", "full_model_poses"]

@@ -89,7 +89,7 @@ def _largest(values: np.ndarray) -> float:
 
 
 def workspace_slice_maps(
-    geometry: Geometry, points: int, machine: Machine | None = None, closure: str = "rigid"
+    geometry: Geometry, points: int, machine: Machine | None = None, closure: str = "rigid", rigid_machine: Machine | None = None
 ) -> tuple[np.ndarray, dict[str, np.ndarray], str]:
     """Full-vs-PSS TCP distance [mm] over the workspace slice where the tilt's effect is
     largest (of :func:`slice_candidates`), nominal commands.
@@ -98,6 +98,8 @@ def workspace_slice_maps(
     fewer); the maps are computed on the full grid of the chosen slice.
     ``machine`` is moved (in place) to each map's geometry; default: one built here.
     ``closure``: the full model's closure (:data:`~orthoglide_pin.study.full_model.CLOSURES`).
+    ``rigid_machine``: the machine of the six-parameter map (default ``machine``): its
+    loops close, so one whose elastostatic model is never built is cheaper to move.
 
     Returns:
         The grid (``points`` values per axis, TCP x and y) [mm]; per map title a
@@ -120,7 +122,8 @@ def workspace_slice_maps(
     if len(coarse) != points:
         where += f" (searched on {len(coarse)} x {len(coarse)} grids)"
     tilted_map = candidates[z] if len(coarse) == points else _slice_map(geometry, tilted, xs, z, machine, closure)
-    maps = {"six parameters of this geometry": _slice_map(geometry, geometry, xs, z, machine, closure), tilted_title: tilted_map}
+    six = _slice_map(geometry, geometry, xs, z, rigid_machine or machine, closure)
+    maps = {"six parameters of this geometry": six, tilted_title: tilted_map}
     return xs * 1e3, maps, where
 
 
@@ -128,13 +131,17 @@ def section(context: ReportContext, settings: ReportSettings) -> Section:
     """Six-parameter agreement, error effects at 0.1 mm or 0.1 deg, workspace maps."""
     geometry = context.geometry
     machine = context.scratch_machine
+    # The six-parameter geometries and the twins' rigid misfits need no elastostatic model
+    # (where the rigid loops close it is the rigid closure): a machine that never builds
+    # one moves through them at a fifth of the cost.
+    rigid = Machine(geometry)
     closure = settings.closure
-    six = six_parameter_agreement(geometry, settings.samples, settings.seed, settings.grid, machine=machine, closure=closure)
+    six = six_parameter_agreement(geometry, settings.samples, settings.seed, settings.grid, machine=rigid, closure=closure)
     base = geometry.nominal_with(drho=geometry.drho, dL=geometry.dL)
-    effects = beyond_assumptions(base, grid=settings.grid, machine=machine, closure=closure)
+    effects = beyond_assumptions(base, grid=settings.grid, machine=machine, closure=closure, rigid_machine=rigid)
     s6 = {**six.to_mm(), "geometries": settings.samples + 1}
     effect_records = [e.to_mm() for e in effects]
-    xs_mm, maps, where = workspace_slice_maps(geometry, settings.workspace_grid, machine, closure)
+    xs_mm, maps, where = workspace_slice_maps(geometry, settings.workspace_grid, machine, closure, rigid_machine=rigid)
     figure = "workspace_difference.png"
     plots.workspace_difference(xs_mm, xs_mm, maps, context.folder / figure, slice_text=where)
     rows = [
