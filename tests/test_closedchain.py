@@ -199,3 +199,27 @@ def test_weld_jacobian_is_the_derivative_of_the_residual_with_a_spherical_joint(
     )
     np.testing.assert_allclose(J, fd, rtol=0, atol=1e-7)
     assert math.isfinite(np.linalg.norm(J)) and np.max(np.abs(J)) > 0.01
+
+
+@pytest.mark.parametrize("free_flyer", [False, True])
+def test_many_closures_side_by_side_equal_one_close_each(rng, free_flyer):
+    """close_many takes close()'s steps for every row (with a free-flyer root too): the same
+    closures to rounding, and close()'s error for motor values out of reach. (The
+    Orthoglide's least-squares closures: tests/test_closure.py.)"""
+    chain = fivebar_chain(free_flyer=free_flyer)
+    solver = LoopClosureSolver(chain)
+    q0 = pin.neutral(chain.model)
+    if free_flyer:
+        q0[:7] = pin.SE3ToXYZQUAT(pin.SE3(pin.exp3(rng.normal(size=3)), rng.normal(size=3)))
+    starts = np.array([chain.with_motor_values(q0, m) for m in rng.uniform(-0.2, 0.2, (8, 2))])
+    one = [solver.close(q) for q in starts]
+    many = solver.close_many(starts)
+    assert all(r.exact for r in many)
+    for a, b in zip(one, many):
+        assert a.iterations == b.iterations and b.residual_m < 1e-12
+        np.testing.assert_allclose(a.q, b.q, rtol=0, atol=1e-12)
+    out_of_reach = np.vstack([starts, chain.with_motor_values(q0, np.array([0.9, -0.9]))])
+    with pytest.raises(ClosureError, match=r"did not converge.*worst loop tip1~tip2: .* mm; the joint limiting it is 'motor[12]'"):
+        solver.close_many(out_of_reach)
+    with pytest.raises(ValueError):
+        solver.close_many(starts[:, :-1])

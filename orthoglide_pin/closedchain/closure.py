@@ -32,9 +32,15 @@ from .loader import ClosedChain
 
 def _dposv(H: np.ndarray, b: np.ndarray):
     """LAPACK's Cholesky solve of ``H x = b``; scipy is imported by the first closure that iterates."""
-    from scipy.linalg.lapack import dposv
+    global _lapack_dposv
+    if _lapack_dposv is None:
+        from scipy.linalg.lapack import dposv
 
-    return dposv(H, b)
+        _lapack_dposv = dposv
+    return _lapack_dposv(H, b)
+
+
+_lapack_dposv = None
 
 
 #: Residual norm below which a closure counts as exact [m].
@@ -114,6 +120,8 @@ class LoopClosureSolver:
         self.n_rows = start
         self._weld = [loop.kind == "6d" for loop in chain.loops]
         self._pairs = list(zip(chain.constraints, self.cdatas))
+        self._jacobian = np.zeros((self.n_rows, self.model.nv))  # filled in place by each Jacobian
+        self._blocks = [(cm, cd, rows, weld) for (cm, cd), rows, weld in zip(self._pairs, self.slices, self._weld)]
         self._passive = np.asarray(chain.passive_v)
         self._euclidean = self.model.nq == self.model.nv  # then q + v is the joint integration
         self.set_angle_weight(angle_weight)
@@ -128,6 +136,7 @@ class LoopClosureSolver:
         for rows, weld in zip(self.slices, self._weld):
             if weld:
                 self._row_weights[rows.start + 3 : rows.stop] = angle_weight
+        self._angle_rows = np.flatnonzero(self._row_weights != 1.0)  # the others are multiplied by 1
 
     # ---- evaluation --------------------------------------------------------
     def residual(self, q: np.ndarray) -> np.ndarray:
@@ -141,18 +150,19 @@ class LoopClosureSolver:
         return r
 
     def _jacobian_at_last_residual(self, q: np.ndarray) -> np.ndarray:
-        # Same q as the last residual() call: its constraint data are current.
+        # Same q as the last residual() call: its constraint data are current. The answer is
+        # the solver's own buffer, overwritten by the next call (close takes a copy of the
+        # passive columns; evaluate hands out a copy).
         model, data = self.model, self.data
         pin.computeJointJacobians(model, data, q)
-        blocks = []
-        for (cm, cd), weld in zip(self._pairs, self._weld):
+        J = self._jacobian
+        for cm, cd, rows, weld in self._blocks:
             if weld:
                 c1Mc2 = cd.c1Mc2
-                blocks.append(pin.Jlog6(c1Mc2) @ c1Mc2.toActionMatrixInverse() @ cm.jacobian(model, data, cd))
+                J[rows] = pin.Jlog6(c1Mc2) @ c1Mc2.toActionMatrixInverse() @ cm.jacobian(model, data, cd)
             else:
-                blocks.append(cm.jacobian(model, data, cd))
-        J = np.vstack(blocks)
-        J *= self._row_weights[:, None]
+                J[rows] = cm.jacobian(model, data, cd)
+        J[self._angle_rows] *= self.angle_weight
         return J
 
     def evaluate(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -163,7 +173,7 @@ class LoopClosureSolver:
         placement it becomes the derivative of the ``log6`` residual itself.
         """
         r = self.residual(q)
-        return r, self._jacobian_at_last_residual(q)
+        return r, self._jacobian_at_last_residual(q).copy()
 
     def loop_errors(self, q: np.ndarray) -> list[LoopError]:
         """Per loop, the distance of the frame origins [m] and the weld angle [rad] at ``q``."""
@@ -179,8 +189,15 @@ class LoopClosureSolver:
         return out
 
     def _split_errors(self, r: np.ndarray) -> tuple[float, float]:
-        errors = self._loop_errors(r)
-        return max((e.point_m for e in errors), default=0.0), max((e.angle_rad for e in errors), default=0.0)
+        # _loop_errors without its records: this runs once per closure (a third of an exact one)
+        values = r.tolist()
+        point = angle = 0.0
+        for rows, weld in zip(self.slices, self._weld):
+            start = rows.start
+            point = max(point, math.hypot(values[start], values[start + 1], values[start + 2]))
+            if weld:
+                angle = max(angle, math.hypot(values[start + 3], values[start + 4], values[start + 5]))
+        return point, angle / self.angle_weight
 
     # ---- solve ---------------------------------------------------------------
     def close(self, q0: np.ndarray, strict: bool = False) -> ClosureResult:
@@ -238,8 +255,97 @@ class LoopClosureSolver:
             rate = step_norm / previous_step  # 0 after the first step: no rate observed yet
             settled = 0.0 < rate < 0.5 and step_norm * rate / (1.0 - rate) < STEP_TOLERANCE
             previous_step = step_norm
+        raise self._not_converged(q, residual)
+
+    def close_many(self, q0s: np.ndarray, strict: bool = False) -> list[ClosureResult]:
+        """:meth:`close` from each row of ``q0s`` (N x nq), the N iterations run side by side.
+
+        Each row takes the steps of :meth:`close`, with the same tests in the same order;
+        the residuals and Jacobians are still Pinocchio's, one configuration at a time,
+        but the linear algebra of an iteration (normal equations, their solves, the norms)
+        is done for all unfinished rows at once: most of a closure's cost is the Python
+        around a few microseconds of Pinocchio. The answers equal :meth:`close`'s to
+        rounding (``tests/test_closedchain.py``).
+
+        Raises:
+            ClosureError: as :meth:`close`, for the first row (in row order) that fails
+                in the first iteration where one does.
+        """
+        Q = np.array(q0s, dtype=float)
+        if Q.ndim != 2 or Q.shape[1] != self.model.nq:
+            raise ValueError(f"q0s must have shape (N, {self.model.nq}), got {Q.shape}")
+        n, passive = len(Q), self._passive
+        R = np.array([self.residual(q) for q in Q]).reshape(n, self.n_rows)
+        residual = np.sqrt(np.einsum("ij,ij->i", R, R))
+        previous_step, settled = np.full(n, math.inf), np.zeros(n, dtype=bool)
+        results: list[ClosureResult | None] = [None] * n
+        active = list(range(n))
+        for iteration in range(self.max_iterations + 1):
+            stepping = []
+            for k in active:  # close()'s tests, row by row, in its order
+                if not math.isfinite(residual[k]):
+                    raise self._not_converged(Q[k], float(residual[k]))
+                if residual[k] < self.tolerance:
+                    results[k] = self._result(Q[k], R[k], float(residual[k]), iteration, True)
+                elif settled[k]:
+                    results[k] = self._least_squares(Q[k], R[k], float(residual[k]), iteration, strict)
+                elif iteration == self.max_iterations:
+                    raise self._not_converged(Q[k], float(residual[k]))
+                else:
+                    stepping.append(k)
+            if not stepping:
+                break
+            Jp = np.array([self._jacobian_at(Q[k])[:, passive] for k in stepping])
+            Jt = Jp.transpose(0, 2, 1)
+            H = Jt @ Jp
+            gradient = (Jt @ R[stepping][:, :, None])[:, :, 0]
+            diagonal = np.arange(H.shape[1])
+            H[:, diagonal, diagonal] *= 1.0 + 1e-12
+            steps = -self._normal_steps(H, gradient, Jp, R[stepping])
+            step_norms = np.sqrt(np.einsum("ij,ij->i", steps, steps))
+            gradient_norms = np.sqrt(np.einsum("ij,ij->i", gradient, gradient))
+            active = []
+            for k, step, step_norm, gradient_norm in zip(stepping, steps, step_norms.tolist(), gradient_norms.tolist()):
+                if gradient_norm <= 1e-13 * (1.0 + residual[k]) or step_norm < STEP_TOLERANCE:
+                    exact = self._exact_after(Q[k], step)
+                    if exact is not None:
+                        results[k] = self._result(*exact, iteration + 1, True)
+                    else:
+                        results[k] = self._least_squares(Q[k], R[k], float(residual[k]), iteration, strict)
+                    continue
+                Q[k], R[k], residual[k], step_norm = self._line_search(Q[k], float(residual[k]), step, step_norm)
+                rate = step_norm / previous_step[k]
+                settled[k] = 0.0 < rate < 0.5 and step_norm * rate / (1.0 - rate) < STEP_TOLERANCE
+                previous_step[k] = step_norm
+                active.append(k)
+        return results  # type: ignore[return-value]
+
+    def _jacobian_at(self, q: np.ndarray) -> np.ndarray:
+        # _jacobian_at_last_residual at any q: the constraint data first (close_many's rows
+        # share them). The placements of computeJointJacobians are those of forwardKinematics.
+        model, data = self.model, self.data
+        pin.computeJointJacobians(model, data, q)
+        for cm, cd in self._pairs:
+            cm.calc(model, data, cd)
+        return self._jacobian_at_last_residual(q)
+
+    def _normal_steps(self, H: np.ndarray, gradient: np.ndarray, Jp: np.ndarray, r: np.ndarray) -> np.ndarray:
+        # close()'s step for stacked normal equations: positive definite (the Cholesky
+        # factorisation succeeds for every row) -> one batched solve; else row by row with
+        # close()'s Cholesky and its SVD fall-back.
+        try:
+            np.linalg.cholesky(H)
+        except np.linalg.LinAlgError:
+            steps = []
+            for h, g, j, rows in zip(H, gradient, Jp, r):
+                _, step, info = _dposv(h, g)
+                steps.append(step if info == 0 else np.linalg.lstsq(j, rows, rcond=1e-10)[0])
+            return np.array(steps)
+        return np.linalg.solve(H, gradient[:, :, None])[:, :, 0]
+
+    def _not_converged(self, q: np.ndarray, residual: float) -> ClosureError:
         diagnosis = f"; {self.diagnosis(q)}" if math.isfinite(residual) else ""
-        raise ClosureError(
+        return ClosureError(
             f"closure did not converge in {self.max_iterations} iterations: residual {residual * 1e3:.3g} mm{diagnosis}",
             residual,
             self.tolerance,

@@ -177,25 +177,40 @@ class ClosureSolver(LoopClosureSolver):
         return result
 
     def solve_many(self, rhos: np.ndarray, q0s: np.ndarray | None = None, strict: bool = False) -> list[ClosureResult]:
-        """:meth:`solve` at each row of ``rhos`` (N x 3) [m], the PSS warm starts computed at once.
+        """:meth:`solve` at each row of ``rhos`` (N x 3) [m], all rows at once.
+
+        The PSS warm starts of all rows in one vectorised step, and the closures side by
+        side (:meth:`~orthoglide_pin.closedchain.closure.LoopClosureSolver.close_many`).
 
         Args:
             rhos: Actuator values, N x 3 [m].
-            q0s: Warm starts (N x nq, e.g. the closures of a nearby geometry); default: the
-                PSS warm starts. Either way a closure that ends farther than
-                :data:`WARM_START_RADIUS` from its PSS warm start has its assembly mode checked.
+            q0s: Warm starts (N x nq, e.g. the closures of a nearby geometry; NaN rows: the
+                PSS warm start); default: the PSS warm starts. Either way a closure that
+                ends farther than :data:`WARM_START_RADIUS` from its PSS warm start has its
+                assembly mode checked.
             strict: As in :meth:`solve`.
 
         Raises:
-            As :meth:`solve`, at the first row that fails.
+            As :meth:`solve`: the range errors of all rows first, then the closures'.
         """
         rhos = np.asarray(rhos, dtype=float).reshape(-1, 3)
+        if self.pss is None:  # no geometry: no warm start to vectorise
+            starts = [None] * len(rhos) if q0s is None else q0s
+            return [self.solve(rho, q0, strict=strict) for rho, q0 in zip(rhos, starts)]
         for rho in rhos:
             checked_actuators(rho, self.pss)
         guesses = self.initial_guesses(rhos)
-        if q0s is None:
-            return [self.solve(rho, strict=strict, guess=guess) for rho, guess in zip(rhos, guesses)]
-        return [self.solve(rho, q0, strict=strict, guess=guess) for rho, q0, guess in zip(rhos, q0s, guesses)]
+        starts = guesses.copy()
+        if q0s is not None:
+            given = np.all(np.isfinite(q0s), axis=1)
+            starts[given] = np.asarray(q0s, dtype=float)[given]
+            starts[:, self.omodel.actuated] = rhos - self.omodel.geometry.L
+        results = self.close_many(starts, strict=strict)
+        for rho, guess, result in zip(rhos, guesses, results):
+            # as in solve(): within WARM_START_RADIUS of the PSS start, the prototype's mode
+            if float(np.max(np.abs(result.q - guess))) > WARM_START_RADIUS:
+                self._check_assembly_mode(rho, result)
+        return results
 
     def _check_assembly_mode(self, rho: np.ndarray, result: ClosureResult) -> None:
         """Raise :class:`AssemblyModeError` if the closure is nearer the PSS model's other mode."""

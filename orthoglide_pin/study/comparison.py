@@ -144,9 +144,11 @@ def _discrepancy(
     closure: str,
     deformations: np.ndarray | None = None,
     rigid_starts: np.ndarray | None = None,
+    reference: tuple[PSSModel, np.ndarray] | None = None,
 ) -> tuple[Discrepancy, FullModelPoses]:
+    # reference: the PSS model of pss_geometry and its readings, if the caller has them
     pss_geometry = pss_geometry or geometry
-    pss = PSSModel.from_geometry(pss_geometry)
+    pss, pss_values = reference or _pss_reference(pss_geometry)
     if machine is None:
         machine = Machine(geometry)
     machine.set_geometry(geometry)
@@ -159,11 +161,16 @@ def _discrepancy(
     tcp_diff = float(np.max(np.linalg.norm(poses.tcp - pss.direct_kinematics(samples), axis=1)))
     # the seven postures are among the samples: their closures are not solved again
     readings = full_model_observations(machine, closure=closure, known=(samples, poses))
-    reading_diff = float(np.max(np.abs(readings - pss_readings(pss_geometry))))
+    reading_diff = float(np.max(np.abs(readings - pss_values)))
     result = Discrepancy(
         tcp_diff, float(np.max(poses.rotation_rad)), float(np.max(poses.rigid_residual_m)), reading_diff, len(samples), unreachable
     )
     return result, poses
+
+
+def _pss_reference(pss_geometry: Geometry) -> tuple[PSSModel, np.ndarray]:
+    """The PSS model of ``pss_geometry`` and its twelve readings [m]: what the full model is compared with."""
+    return PSSModel.from_geometry(pss_geometry), pss_readings(pss_geometry)
 
 
 def random_six_parameter_geometry(rng: np.random.Generator, base: Geometry = PROTOTYPE, scale_m: float = 0.005) -> Geometry:
@@ -243,6 +250,7 @@ def beyond_assumptions(
     machine = machine or Machine(base)
     twins = cyclic_twins(base, grid) if closure == "elastic" else {}
     rigid_machine = rigid_machine or machine
+    reference = _pss_reference(base)  # every geometry here is compared with the PSS model of base
     done: dict[tuple[str, float], Discrepancy] = {}
     out = []
     for name in parameters:
@@ -260,7 +268,7 @@ def beyond_assumptions(
                 if ratio is not None and previous[1].deformation is not None:  # type: ignore[index]
                     guess = previous[1].deformation * ratio  # type: ignore[index]
                 starts = _scaled_rigid(machine, geometry, grid, previous, ratio)
-                effect, poses = _discrepancy(geometry, grid, base, machine, closure, guess, starts)
+                effect, poses = _discrepancy(geometry, grid, base, machine, closure, guess, starts, reference)
             done[(name, value)] = effect
             previous = (value, poses)
             out.append(ErrorEffect(name, value, unit, effect))

@@ -26,10 +26,9 @@ import pinocchio as pin
 
 from ..closedchain.closure import EXACT_TOLERANCE
 from ..errors import ElastostaticError, OrthoglideError
-from ..machine.closure import checked_actuators
+from ..machine.closure import ClosureResult, ClosureSolver
 from ..machine.gauges import ExperimentDesign, observations_from_midlines, posture_tcp
 from ..machine.machine import Machine
-from ..machine.pss import PSSModel
 from ..machine.vjm import guess_indices, initial_guess
 
 if TYPE_CHECKING:
@@ -114,32 +113,25 @@ def full_model_poses(
     check_closure(closure)
     rhos = np.atleast_2d(np.asarray(rhos, dtype=float))
     n = len(rhos)
+    elastic = closure == "elastic"
     solver = machine.solver
-    for rho in rhos:  # the range errors first, as one solve per sample raises them
-        checked_actuators(rho, solver.pss)
-    guesses = solver.initial_guesses(rhos)  # the PSS warm starts of all samples in one step
+    rigid_results = _rigid_closures(solver, rhos, rigid_starts, elastic and not rigid_residuals)
     model, data = solver.model, solver.data
     tcp_id = solver.omodel.frame_id("tcp")
-    tcp, angle, residual = np.zeros((n, 3)), np.zeros(n), np.zeros(n)
+    tcp, angle, residual = np.zeros((n, 3)), np.zeros(n), np.full(n, np.nan)
     rigid_q = np.full((n, model.nq), np.nan)
-    elastic = closure == "elastic"
     model_e = None  # the VJM model, fetched at the first sample that needs it
     deformation = elastic_q = None
     solves = 0
-    skip_rigid = False  # elastic, rigid_residuals=False, after the first rigid miss
     for k, rho in enumerate(rhos):
-        if skip_rigid:
-            residual[k] = np.nan
-        else:
-            start = rigid_starts[k] if rigid_starts is not None and not np.isnan(rigid_starts[k, 0]) else None
-            rigid = solver.solve(rho, start, guess=guesses[k])
+        rigid = rigid_results[k]
+        if rigid is not None:
             residual[k], rigid_q[k] = rigid.residual_m, rigid.q
             if not elastic or (rigid.exact and not force_elastic):
                 pin.forwardKinematics(model, data, rigid.q)
                 placement = pin.updateFramePlacement(model, data, tcp_id)
                 tcp[k], angle[k] = placement.translation, np.linalg.norm(pin.log3(placement.rotation))
                 continue
-            skip_rigid = not rigid_residuals and not rigid.exact
         if model_e is None:
             model_e = machine.elastostatics
             deformation, elastic_q = np.zeros((n, model_e.model.nq)), np.full((n, model_e.model.nq), np.nan)
@@ -153,6 +145,20 @@ def full_model_poses(
         placement = pin.updateFramePlacement(model_e.model, model_e.data, tcp_e)
         tcp[k], angle[k] = placement.translation, np.linalg.norm(pin.log3(placement.rotation))
     return FullModelPoses(tcp, angle, residual, deformation, solves, rigid_q, elastic_q)
+
+
+def _rigid_closures(solver: ClosureSolver, rhos: np.ndarray, starts: np.ndarray | None, until_a_miss: bool) -> list[ClosureResult | None]:
+    """The rigid closures of all samples at once; ``until_a_miss``: None after the first inexact one."""
+    if not until_a_miss:
+        return solver.solve_many(rhos, starts)  # type: ignore[return-value]
+    first = solver.solve_many(rhos[:1], None if starts is None else starts[:1])
+    if not first[0].exact or len(rhos) == 1:
+        return first + [None] * (len(rhos) - 1)
+    results: list[ClosureResult | None] = first + solver.solve_many(rhos[1:], None if starts is None else starts[1:])
+    misses = [k for k, result in enumerate(results) if not result.exact]  # type: ignore[union-attr]
+    if misses:
+        results[misses[0] + 1 :] = [None] * (len(results) - misses[0] - 1)
+    return results
 
 
 def _equilibrium(
@@ -198,7 +204,7 @@ def full_model_observations(
     design = design or machine.design
     if closure == "rigid":
         return machine.readings(design).readings
-    nominal = PSSModel.from_geometry(machine.geometry.nominal())
+    nominal = machine.nominal_pss
     solver = machine.solver
     midlines = {}
     frames = [f"{leg}_{end}" for leg in "xyz" for end in "BC"]
