@@ -64,7 +64,7 @@ from orthoglide_pin.machine.pss import PSSModel  # noqa: E402
 from orthoglide_pin.machine.vjm import vjm_builds  # noqa: E402
 from orthoglide_pin.report import QUICK, ReportSettings, write_report  # noqa: E402
 from orthoglide_pin.study.batch_identification import identify_pss_batch  # noqa: E402
-from orthoglide_pin.study.comparison import random_six_parameter_geometry  # noqa: E402
+from orthoglide_pin.study.comparison import random_six_parameter_geometry, reachable_samples  # noqa: E402
 from orthoglide_pin.study.covariance import sample_reading_noise  # noqa: E402
 from orthoglide_pin.study.identification import identify_nonlinear  # noqa: E402
 from orthoglide_pin.study.sensitivity import ReadingSensitivity  # noqa: E402
@@ -118,6 +118,24 @@ def time_package(cases, repeat: int) -> tuple[float, float]:
                 n += 1
         best = min(best, time.perf_counter() - t0)
     return n / best, iterations / n
+
+
+def time_package_many(cases, repeat: int, grid: int = 4) -> tuple[float, float]:
+    """Solves per second at the model validation's samples of each geometry (a ``grid``^3 box
+    and the seven postures): one ``solve`` per sample, and all at once (``solve_many``)."""
+    samples = [(solver, reachable_samples(solver.omodel.geometry, grid)[0]) for solver, _ in cases]
+    n = sum(len(rhos) for _, rhos in samples)
+    one = many = float("inf")
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        for solver, rhos in samples:
+            for rho in rhos:
+                solver.solve(rho)
+        t1 = time.perf_counter()
+        for solver, rhos in samples:
+            solver.solve_many(rhos)
+        one, many = min(one, t1 - t0), min(many, time.perf_counter() - t1)
+    return n / one, n / many
 
 
 def time_generic(cases, warm_start: bool = True) -> tuple[float, float]:
@@ -410,6 +428,7 @@ def run(
     err = _cases(random_geometries(rng, geometries, errors=True))
     rate_six, it_six = time_package(six, repeat)
     rate_err, it_err = time_package(err, repeat)
+    one_err, many_err = time_package_many(err, repeat)
     generic_six, diff_six = time_generic(six)
     generic_err, diff_err = time_generic(err)
     cold_err, diff_cold = time_generic(err, warm_start=False)
@@ -431,6 +450,18 @@ def run(
             "note": f"package is {rate_six / generic_six:.0f}x faster; answers differ by {diff_six:.1e}",
         },
         {"what": "closure, with tilts and offsets (package)", "value": rate_err, "unit": "solves/s", "note": f"{it_err:.2f} iterations"},
+        {
+            "what": "closure, tilts and offsets, 4^3 + 7 validation samples, one solve each",
+            "value": one_err,
+            "unit": "solves/s",
+            "note": "the samples of a geometry in the model validation",
+        },
+        {
+            "what": "closure, tilts and offsets, 4^3 + 7 validation samples, solve_many",
+            "value": many_err,
+            "unit": "solves/s",
+            "note": f"{many_err / one_err:.1f}x one solve each (side by side: the linear algebra stacked)",
+        },
         {
             "what": "closure, with tilts and offsets (scipy least_squares, FD Jacobian)",
             "value": generic_err,

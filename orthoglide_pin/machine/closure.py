@@ -116,7 +116,7 @@ class ClosureSolver(LoopClosureSolver):
         if self.pss is None:
             raise ClosureError("a warm start needs the geometry (or pass q0)", math.nan, self.tolerance)
         geometry: Geometry = self.omodel.geometry  # type: ignore[assignment]
-        rhos = np.asarray(rhos, dtype=float).reshape(-1, 3)
+        rhos = _rows_of_three(rhos)
         p = self.pss.direct_kinematics(rhos, check_limits=False)
         q = np.tile(self._guess, (len(rhos), 1))
         for i in range(3):
@@ -193,12 +193,11 @@ class ClosureSolver(LoopClosureSolver):
         Raises:
             As :meth:`solve`: the range errors of all rows first, then the closures'.
         """
-        rhos = np.asarray(rhos, dtype=float).reshape(-1, 3)
+        rhos = _rows_of_three(rhos)
         if self.pss is None:  # no geometry: no warm start to vectorise
             starts = [None] * len(rhos) if q0s is None else q0s
             return [self.solve(rho, q0, strict=strict) for rho, q0 in zip(rhos, starts)]
-        for rho in rhos:
-            checked_actuators(rho, self.pss)
+        self.pss.check_actuators(rhos)  # all rows at once: non-finite or out of range
         guesses = self.initial_guesses(rhos)
         starts = guesses.copy()
         if q0s is not None:
@@ -229,6 +228,15 @@ class ClosureSolver(LoopClosureSolver):
                 inexact least-squares closure; carries the residual.
         """
         return self.close(q0, strict=strict)
+
+
+def _rows_of_three(rhos: np.ndarray) -> np.ndarray:
+    """``rhos`` as an N x 3 float array (one row for a single posture), or a clear error."""
+    rhos = np.asarray(rhos, dtype=float)
+    rhos = rhos[None, :] if rhos.ndim == 1 else rhos
+    if rhos.ndim != 2 or rhos.shape[1] != 3:
+        raise ValueError(f"rhos must have shape (N, 3), got {np.shape(rhos)}")
+    return rhos
 
 
 def checked_actuators(rho: np.ndarray, pss: PSSModel | None) -> np.ndarray:

@@ -19,6 +19,7 @@ the result against one cold elastostatic solve per sample.
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
@@ -130,7 +131,7 @@ def full_model_poses(
             if not elastic or (rigid.exact and not force_elastic):
                 pin.forwardKinematics(model, data, rigid.q)
                 placement = pin.updateFramePlacement(model, data, tcp_id)
-                tcp[k], angle[k] = placement.translation, np.linalg.norm(pin.log3(placement.rotation))
+                tcp[k], angle[k] = placement.translation, math.hypot(*pin.log3(placement.rotation))
                 continue
         if model_e is None:
             model_e = machine.elastostatics
@@ -143,7 +144,7 @@ def full_model_poses(
         elastic_q[k] = q  # type: ignore[index]
         pin.forwardKinematics(model_e.model, model_e.data, q)
         placement = pin.updateFramePlacement(model_e.model, model_e.data, tcp_e)
-        tcp[k], angle[k] = placement.translation, np.linalg.norm(pin.log3(placement.rotation))
+        tcp[k], angle[k] = placement.translation, math.hypot(*pin.log3(placement.rotation))
     return FullModelPoses(tcp, angle, residual, deformation, solves, rigid_q, elastic_q)
 
 

@@ -55,20 +55,30 @@ def _slice_map(geometry: Geometry, g: Geometry, xs: np.ndarray, z: float, machin
     machine.set_geometry(g)
     values = np.full((len(xs), len(xs)), np.nan)  # NaN: outside the actuator limits
     for i, y in enumerate(xs):
-        columns, rhos = [], []
-        for j, x in enumerate(xs):
-            try:
-                rhos.append(nominal.inverse_kinematics(np.array([x, y, z])))
-            except OrthoglideError:
-                continue
-            columns.append(j)
+        columns, rhos_row = _row_commands(nominal, xs, y, z)
         if not columns:
             continue
-        rhos_row = np.array(rhos)
         # a grid row: warm starts along it; no rigid residuals needed once the rigid loops miss
         poses = full_model_poses(machine, rhos_row, closure, along_line=True, rigid_residuals=False)
         values[i, columns] = np.linalg.norm(poses.tcp - pss.direct_kinematics(rhos_row), axis=1) * 1e3
     return values
+
+
+def _row_commands(nominal: PSSModel, xs: np.ndarray, y: float, z: float) -> tuple[list[int], np.ndarray]:
+    """The grid columns of the TCPs ``(x, y, z)`` [m] within the actuator limits, and their commands [m]."""
+    points = np.column_stack([xs, np.full(len(xs), y), np.full(len(xs), z)])
+    try:  # most rows lie inside the limits: the whole row at once
+        return list(range(len(xs))), nominal.inverse_kinematics(points)
+    except OrthoglideError:
+        pass
+    columns, rhos = [], []
+    for j, point in enumerate(points):
+        try:
+            rhos.append(nominal.inverse_kinematics(point))
+        except OrthoglideError:
+            continue
+        columns.append(j)
+    return columns, np.array(rhos).reshape(-1, 3)
 
 
 def slice_candidates(geometry: Geometry) -> tuple[float, ...]:
