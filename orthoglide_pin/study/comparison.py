@@ -145,6 +145,7 @@ def _discrepancy(
     deformations: np.ndarray | None = None,
     rigid_starts: np.ndarray | None = None,
     reference: tuple[PSSModel, np.ndarray] | None = None,
+    elastic_machine: Machine | None = None,
 ) -> tuple[Discrepancy, FullModelPoses]:
     # reference: the PSS model of pss_geometry and its readings, if the caller has them
     pss_geometry = pss_geometry or geometry
@@ -157,10 +158,12 @@ def _discrepancy(
         deformations = None
     if rigid_starts is not None and len(rigid_starts) != len(samples):
         rigid_starts = None
-    poses = full_model_poses(machine, samples, closure, deformations=deformations, rigid_starts=rigid_starts)
+    poses = full_model_poses(
+        machine, samples, closure, deformations=deformations, rigid_starts=rigid_starts, elastic_machine=elastic_machine
+    )
     tcp_diff = float(np.max(np.linalg.norm(poses.tcp - pss.direct_kinematics(samples), axis=1)))
     # the seven postures are among the samples: their closures are not solved again
-    readings = full_model_observations(machine, closure=closure, known=(samples, poses))
+    readings = full_model_observations(machine, closure=closure, known=(samples, poses), elastic_machine=elastic_machine)
     reading_diff = float(np.max(np.abs(readings - pss_values)))
     result = Discrepancy(
         tcp_diff, float(np.max(poses.rotation_rad)), float(np.max(poses.rigid_residual_m)), reading_diff, len(samples), unreachable
@@ -243,13 +246,16 @@ def beyond_assumptions(
     and, with the elastic closure, the elastostatic deformations. On a cyclically
     symmetric ``base`` with the elastic closure, an error on the Y or Z leg takes the
     elastostatic figures of its X-leg twin (:func:`cyclic_twins`) and solves only its
-    rigid closure residual, on ``rigid_machine`` if given (a machine whose elastostatic
-    model is never needed is cheaper to move), else on ``machine``.
+    rigid closure residual. ``rigid_machine``: if given, every rigid closure is solved on
+    it and ``machine`` is moved only to the geometries whose rigid loops miss, for their
+    elastostatic equilibria (moving a machine without an elastostatic model is about
+    five times cheaper).
     """
     magnitudes = magnitudes or DEFAULT_MAGNITUDES
     machine = machine or Machine(base)
     twins = cyclic_twins(base, grid) if closure == "elastic" else {}
     rigid_machine = rigid_machine or machine
+    elastic = machine if rigid_machine is not machine else None  # the elastostatic equilibria's machine
     reference = _pss_reference(base)  # every geometry here is compared with the PSS model of base
     done: dict[tuple[str, float], Discrepancy] = {}
     out = []
@@ -260,15 +266,14 @@ def beyond_assumptions(
             geometry = base.with_parameter(name, base.parameter(name) + from_boundary(name, value))
             ratio = value / previous[0] if previous is not None and previous[0] != 0.0 else None
             twin = done.get((twins.get(name, ""), value))
+            starts = _scaled_rigid(rigid_machine, geometry, grid, previous, ratio)
             if twin is not None:
-                starts = _scaled_rigid(rigid_machine, geometry, grid, previous, ratio)
                 effect, poses = _with_rigid_misfit(twin, geometry, grid, rigid_machine, starts)
             else:
                 guess = None
                 if ratio is not None and previous[1].deformation is not None:  # type: ignore[index]
                     guess = previous[1].deformation * ratio  # type: ignore[index]
-                starts = _scaled_rigid(machine, geometry, grid, previous, ratio)
-                effect, poses = _discrepancy(geometry, grid, base, machine, closure, guess, starts, reference)
+                effect, poses = _discrepancy(geometry, grid, base, rigid_machine, closure, guess, starts, reference, elastic)
             done[(name, value)] = effect
             previous = (value, poses)
             out.append(ErrorEffect(name, value, unit, effect))

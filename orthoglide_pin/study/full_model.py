@@ -84,6 +84,7 @@ def full_model_poses(
     force_elastic: bool = False,
     rigid_residuals: bool = True,
     rigid_starts: np.ndarray | None = None,
+    elastic_machine: Machine | None = None,
 ) -> FullModelPoses:
     """TCP and platform rotation of the full model at each row of ``rhos`` [m].
 
@@ -106,6 +107,10 @@ def full_model_poses(
         rigid_starts: Warm starts of the rigid closures (N x nq of the tree model, e.g.
             the :attr:`FullModelPoses.rigid_q` of a nearby geometry, NaN rows for none);
             default: the PSS warm start.
+        elastic_machine: The machine whose elastostatic model closes the samples the
+            rigid loops miss, moved to ``machine``'s geometry at the first miss (a
+            study can move a rigid-only ``machine`` through many geometries and this one
+            only through those that need it); default: ``machine``.
 
     Raises:
         ActuatorRangeError, UnreachableError, ClosureError, ElastostaticError: as the
@@ -134,7 +139,7 @@ def full_model_poses(
                 tcp[k], angle[k] = placement.translation, math.hypot(*pin.log3(placement.rotation))
                 continue
         if model_e is None:
-            model_e = machine.elastostatics
+            model_e = _elastostatics(machine, elastic_machine)
             deformation, elastic_q = np.zeros((n, model_e.model.nq)), np.full((n, model_e.model.nq), np.nan)
             tcp_e, indices = model_e.frame_id("tcp"), guess_indices(model_e.vjm)
         guess = initial_guess(model_e.vjm, rho, indices)  # holds the actuators; deformations leave them at zero
@@ -146,6 +151,14 @@ def full_model_poses(
         placement = pin.updateFramePlacement(model_e.model, model_e.data, tcp_e)
         tcp[k], angle[k] = placement.translation, math.hypot(*pin.log3(placement.rotation))
     return FullModelPoses(tcp, angle, residual, deformation, solves, rigid_q, elastic_q)
+
+
+def _elastostatics(machine: Machine, elastic_machine: Machine | None) -> ElastostaticModel:
+    """The elastostatic model of ``machine``'s geometry: ``elastic_machine``'s (moved there) if given."""
+    if elastic_machine is None:
+        return machine.elastostatics
+    elastic_machine.set_geometry(machine.geometry)
+    return elastic_machine.elastostatics
 
 
 def _rigid_closures(solver: ClosureSolver, rhos: np.ndarray, starts: np.ndarray | None, until_a_miss: bool) -> list[ClosureResult | None]:
@@ -192,6 +205,7 @@ def full_model_observations(
     design: ExperimentDesign | None = None,
     closure: str = "elastic",
     known: tuple[np.ndarray, FullModelPoses] | None = None,
+    elastic_machine: Machine | None = None,
 ) -> np.ndarray:
     """The observations of ``design`` (default: the paper's twelve readings) by the full model [m].
 
@@ -200,6 +214,7 @@ def full_model_observations(
     ``known``: actuator values (N x 3) [m] and their :func:`full_model_poses` (elastic, on
     this machine at its current geometry): a design posture commanded at one of those
     values takes its configuration from there instead of closing the loops again.
+    ``elastic_machine``: as in :func:`full_model_poses`.
     """
     check_closure(closure)
     design = design or machine.design
@@ -217,12 +232,12 @@ def full_model_observations(
             if rigid.exact:
                 q_rigid = rigid.q
             else:
-                q_elastic = machine.elastostatics.solve(rho).q
+                q_elastic = _elastostatics(machine, elastic_machine).solve(rho).q
         if q_elastic is None:
             model, data, frame_id = solver.model, solver.data, solver.omodel.frame_id
             q = q_rigid
         else:
-            model_e = machine.elastostatics
+            model_e = _elastostatics(machine, elastic_machine)
             model, data, frame_id = model_e.model, model_e.data, model_e.frame_id
             q = q_elastic
         pin.framesForwardKinematics(model, data, q)

@@ -141,9 +141,10 @@ def section(context: ReportContext, settings: ReportSettings) -> Section:
     """Six-parameter agreement, error effects at 0.1 mm or 0.1 deg, workspace maps."""
     geometry = context.geometry
     machine = context.scratch_machine
-    # The six-parameter geometries and the twins' rigid misfits need no elastostatic model
-    # (where the rigid loops close it is the rigid closure): a machine that never builds
-    # one moves through them at a fifth of the cost.
+    # The rigid closures (of the six-parameter geometries, of every error geometry, of the
+    # six-parameter map) need no elastostatic model: a machine that never builds one moves
+    # through those geometries at a fifth of the cost; the scratch machine goes only where
+    # the rigid loops miss, for the elastostatic equilibria.
     rigid = Machine(geometry)
     closure = settings.closure
     six = six_parameter_agreement(geometry, settings.samples, settings.seed, settings.grid, machine=rigid, closure=closure)
