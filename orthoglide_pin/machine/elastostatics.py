@@ -292,4 +292,6 @@ def _write_springs(solver: ElastostaticSolver, springs: Sequence[Spring]) -> Non
         not np.array_equal(a.v, b.v) for a, b in zip(springs, solver.springs)
     ):
         raise ElastostaticError("new springs must act on the same joints as the old ones")
+    if all(np.array_equal(a.stiffness, b.stiffness) for a, b in zip(springs, solver.springs)):
+        return  # most geometric parameters leave the springs as they are: nothing to assemble (1.8 ms)
     solver.set_springs(springs)
