@@ -9,11 +9,14 @@ import numpy as np
 import pytest
 
 from orthoglide_pin import PROTOTYPE, Machine
-from orthoglide_pin.machine.elastostatics import ElastostaticModel
+from orthoglide_pin.closedchain.elastostatics import NO_LOAD
+from orthoglide_pin.machine.elastostatics import ElastostaticModel, make_loads
+from orthoglide_pin.machine.gauges import READINGS
+from orthoglide_pin.machine.postures import commanded_actuators
 from orthoglide_pin.machine.vjm import UNIT_FACTORS, SpringFactors, vjm_builds
 from orthoglide_pin.study import elastic_sensitivity as es
 from orthoglide_pin.study.elastic_comparison import elastostatic_comparison
-from orthoglide_pin.study.gauge_force import gauge_force_bias, gauge_node_model
+from orthoglide_pin.study.gauge_force import contact_fractions, contact_nodes, gauge_force_bias, gauge_node_model
 
 #: Over-constrained (the springs preloaded) and off the nominal dimensions.
 TILTED = PROTOTYPE.with_parameter("axis_tilt_x_a", math.radians(0.1)).with_parameter("bar_diff_y", 1e-4)
@@ -132,3 +135,32 @@ def test_gauge_force_bias_on_a_machine_is_that_of_a_fresh_model():
     for a, b in zip(mine, previous):
         assert a.reading == b.reading
         np.testing.assert_allclose(a.yield_at_posture_m + a.bias_m, b.yield_at_posture_m + b.bias_m, rtol=1e-10, atol=1e-18)
+
+
+def test_compliances_of_several_frames_are_those_of_one_frame_at_a_time():
+    model = ElastostaticModel(TILTED)
+    loads = make_loads(tcp_wrench=(30.0, -20.0, 50.0, 1.0, -0.5, 0.8), gravity=(0.0, 0.0, -9.80665))
+    result = model.solve(np.array([0.01, -0.02, 0.005]), loads)
+    frames = ("tcp", "x_bar1_mid", "y_C", "z_B")
+    for multipliers, on in ((None, NO_LOAD), (result.equilibrium.multipliers, loads)):
+        together = model.solver.compliances(result.q, frames, multipliers, on)
+        for frame, C in zip(frames, together):
+            alone = model.solver.compliance(result.q, frame, multipliers, on)
+            np.testing.assert_allclose(C, alone, rtol=1e-10, atol=1e-10 * np.max(np.abs(alone)))
+
+
+def test_gauge_force_bias_is_that_of_one_frame_at_a_time():
+    """Against the previous computation: a compliance solve per posture, reading and bar."""
+    fractions = contact_fractions(TILTED)
+    nodes = contact_nodes(TILTED)
+    model = ElastostaticModel(TILTED, bar_nodes=nodes)
+    rows = gauge_force_bias(TILTED, 2.0)
+    for row, name in zip(rows, READINGS):
+        direction, leg = "xyz".index(name[0]), name[1]
+        for posture, where, got in (("Zero", "Zero", row.yield_at_zero_m), (row.posture, row.posture[1:], row.yield_at_posture_m)):
+            q = model.solve(commanded_actuators(TILTED, posture)).q
+            for k, value in zip((1, 2), got):
+                frame = f"{leg}_bar{k}_node{nodes.index(fractions[where]) + 1}"
+                expected = 2.0 * model.solver.compliance(q, frame)[direction, direction]
+                assert value == pytest.approx(expected, rel=1e-10, abs=1e-18)
+        assert row.bias_m == pytest.approx(np.subtract(row.yield_at_posture_m, row.yield_at_zero_m), rel=1e-12)

@@ -392,18 +392,39 @@ class ElastostaticSolver:
         Raises:
             ElastostaticError: the KKT matrix or the compliance is singular.
         """
+        return self.compliances(q, (frame,), multipliers, loads)[0]
+
+    def compliances(
+        self, q: np.ndarray, frames: Sequence[str], multipliers: np.ndarray | None = None, loads: Loads = NO_LOAD
+    ) -> list[np.ndarray]:
+        """:meth:`compliance` of several frames at one equilibrium (6x6 each, same units).
+
+        One KKT matrix and one solve for all the frames' columns (a frame at a time builds
+        and factorises it again for each).
+
+        Raises:
+            ElastostaticError: the KKT matrix is singular.
+        """
         model, data = self.model, self.data
         q = np.asarray(q, dtype=float)
         lam = np.zeros(self.n_rows) if multipliers is None else np.asarray(multipliers, dtype=float)
         # reshape: eigenpy returns a 6x1 matrix as a vector (a one-joint model)
-        J = np.reshape(pin.computeFrameJacobian(model, data, q, self.chain.frame_id(frame), pin.LOCAL_WORLD_ALIGNED), (6, model.nv))
-        residual = np.zeros((self.n_free + self.n_rows, 6))
+        J = np.vstack(
+            [
+                np.reshape(pin.computeFrameJacobian(model, data, q, self.chain.frame_id(f), pin.LOCAL_WORLD_ALIGNED), (6, model.nv))
+                for f in frames
+            ]
+        )
+        residual = np.zeros((self.n_free + self.n_rows, J.shape[0]))
         residual[: self.n_free] = -J[:, self.free].T  # an added wrench w: d(stationarity)/dw = -J_f^T
-        dq, _ = self._linearised(q, lam, loads, np.zeros((model.nv, 6)), residual, exact=True)
-        C = J @ dq
-        if multipliers is None and loads.is_zero:
-            C = 0.5 * (C + C.T)  # symmetric to rounding: K and the Jacobians only
-        return C
+        dq, _ = self._linearised(q, lam, loads, np.zeros((model.nv, J.shape[0])), residual, exact=True)
+        out = []
+        for k in range(len(frames)):
+            C = J[6 * k : 6 * k + 6] @ dq[:, 6 * k : 6 * k + 6]
+            if multipliers is None and loads.is_zero:
+                C = 0.5 * (C + C.T)  # symmetric to rounding: K and the Jacobians only
+            out.append(C)
+        return out
 
     def _linearised(
         self, q: np.ndarray, lam: np.ndarray, loads: Loads, D: np.ndarray, R: np.ndarray, exact: bool

@@ -93,23 +93,28 @@ def gauge_force_bias(geometry: Geometry = PROTOTYPE, force_N: float = 1.0, machi
     else:
         machine.set_geometry(geometry)
         model = gauge_node_model(machine)
-    equilibria = {}
-
-    def yielding(posture: str, leg: str, direction: int, where: str) -> tuple[float, float]:
-        if posture not in equilibria:
-            equilibria[posture] = model.solve(commanded_actuators(geometry, posture), posture=posture)
-        q = np.asarray(equilibria[posture].q)
-        frames = (f"{leg}_bar{k}_node{node_of[where]}" for k in (1, 2))
-        return tuple(float(model.solver.compliance(q, frame)[direction, direction]) * force_N for frame in frames)  # type: ignore[return-value]
-
-    out = []
+    rows, wanted = [], {"Zero": {}}  # per posture, the frames whose compliance it needs (ordered, no repeats)
     for name in READINGS:
         direction, leg, sign = _AXIS[name[0]], name[1], name[2]
         where = "Max" if sign == "+" else "Min"
         posture = f"{leg.upper()}{where}"
-        zero = yielding("Zero", leg, direction, "Zero")
-        there = yielding(posture, leg, direction, where)
-        out.append(GaugeForceBias(name, posture, zero, there, (there[0] - zero[0], there[1] - zero[1])))
+        at_zero, there = (tuple(f"{leg}_bar{k}_node{node_of[w]}" for k in (1, 2)) for w in ("Zero", where))
+        rows.append((name, posture, direction, at_zero, there))
+        wanted["Zero"].update(dict.fromkeys(at_zero))
+        wanted.setdefault(posture, {}).update(dict.fromkeys(there))
+    compliance = {}
+    for posture, frames in wanted.items():
+        q = np.asarray(model.solve(commanded_actuators(geometry, posture), posture=posture).q)
+        # one KKT solve per posture for all its frames (a frame at a time: 48 solves of the 168-dof model)
+        compliance.update(((posture, f), C) for f, C in zip(frames, model.solver.compliances(q, tuple(frames))))
+
+    def yielding(posture: str, frames: tuple[str, ...], direction: int) -> tuple[float, float]:
+        return tuple(float(compliance[posture, f][direction, direction]) * force_N for f in frames)  # type: ignore[return-value]
+
+    out = []
+    for name, posture, direction, at_zero, there in rows:
+        zero, moved = yielding("Zero", at_zero, direction), yielding(posture, there, direction)
+        out.append(GaugeForceBias(name, posture, zero, moved, (moved[0] - zero[0], moved[1] - zero[1])))
     return out
 
 
