@@ -164,3 +164,16 @@ def test_gauge_force_bias_is_that_of_one_frame_at_a_time():
                 expected = 2.0 * model.solver.compliance(q, frame)[direction, direction]
                 assert value == pytest.approx(expected, rel=1e-10, abs=1e-18)
         assert row.bias_m == pytest.approx(np.subtract(row.yield_at_posture_m, row.yield_at_zero_m), rel=1e-12)
+
+
+def test_a_machine_with_its_sensitivities_is_freed():
+    import gc
+    import weakref
+
+    machine = Machine(PROTOTYPE)
+    es.elastic_reading_sensitivity(machine, 1.0).readings()  # its sensitivity and its gauge node model kept with it
+    gauge_force_bias(PROTOTYPE, 1.0, machine=machine)
+    gone = weakref.ref(machine)
+    del machine
+    gc.collect()
+    assert gone() is None  # nothing kept with a machine holds the machine (each node model holds 150 MB of pin.Data)

@@ -27,7 +27,8 @@ implicit function theorem
 (:meth:`~orthoglide_pin.closedchain.elastostatics.ElastostaticSolver.sensitivity` solves the
 KKT matrix for all columns, with the exact Hessian of the Lagrangian). The partials at fixed
 ``(q, lambda)`` -- of the KKT residual and of the frames' positions -- are central differences on
-a spare VJM model moved in place to ``p + h`` then ``p - h`` (:data:`PARAMETER_STEP`): a smooth closed-form
+the equilibrium's own VJM model (a machine's, with :func:`elastic_reading_sensitivity`), moved in place
+to ``p + h`` then ``p - h`` (:data:`PARAMETER_STEP`) and moved back at the end: a smooth closed-form
 map of ``p`` (joint placements, anchors, spring stiffnesses; no solve inside), so the
 difference's error is its truncation (order ``h^2``) plus rounding (order ``eps |F| / h``).
 Measured on the prototype and on a tilted actuator axis: steps of 1e-4 and 1e-5 give Jacobians
@@ -169,7 +170,8 @@ class ElasticReadingSensitivity:
         force = float(gauge_force_N)
         if not (np.isfinite(force) and force >= 0.0):
             raise GaugeForceError(f"the gauge force must be a finite, non-negative force [N], got {gauge_force_N}")
-        self._machine = machine
+        # weak: the sensitivity is kept with its machine (a WeakKeyDictionary whose values must not hold their key)
+        self._machine = None if machine is None else weakref.ref(machine)
         self._check_machine(geometry)
         own = None if machine is None else machine.elastostatics
         self.gauge_force_N = force
@@ -180,7 +182,8 @@ class ElasticReadingSensitivity:
         self._adopt(geometry)
 
     def _check_machine(self, geometry: Geometry) -> None:
-        if self._machine is not None and self._machine.geometry != geometry:
+        machine = None if self._machine is None else self._machine()
+        if machine is not None and machine.geometry != geometry:
             raise OrthoglideError("a machine's elastic reading sensitivity follows the machine: move the machine (set_geometry)")
 
     def _adopt(self, geometry: Geometry) -> None:
@@ -219,7 +222,8 @@ class ElasticReadingSensitivity:
     def node_models(self) -> _Models:
         """The VJM models with bar nodes where the gauges touch (a gauge force only)."""
         if self._node_models is None:
-            own = None if self._machine is None else gauge_node_model(self._machine)
+            machine = None if self._machine is None else self._machine()
+            own = None if machine is None else gauge_node_model(machine)
             self._node_models = _Models(self.geometry, self.factors, self.bar_nodes, own)
         return self._node_models
 
