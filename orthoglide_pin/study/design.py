@@ -161,7 +161,8 @@ def build_candidates(
     if not found:
         raise DesignError(f"no feasible reading under the constraints {limits.to_mm()} (mm)")
     design = Protocol(tuple(found)).design
-    J = scale_to_boundary_units(sensitivity.jacobian(names, design), names)
+    # F-ordered: its transpose (k x m), which the exchange works with, is a contiguous view.
+    J = np.asfortranarray(scale_to_boundary_units(sensitivity.jacobian(names, design), names))
     index: dict[tuple, int] = {}
     gauges = np.array([index.setdefault(r.gauge, len(index)) for r in found])
     return CandidateSet(tuple(found), J, gauges, np.asarray(along), np.asarray(across), postures, considered)
@@ -190,10 +191,8 @@ class Criterion:
         self.kind = kind
         self.sigma = sigma_mm
         self.tcp_metric = None if tcp_jacobians is None else np.einsum("wai,waj->wij", tcp_jacobians, tcp_jacobians)
-        if self.tcp_metric is not None:  # upper triangles, off-diagonal entries doubled: (k(k+1)/2 x w)
-            self._upper = np.triu_indices(self.tcp_metric.shape[-1])
-            doubled = np.where(self._upper[0] == self._upper[1], 1.0, 2.0)
-            self._packed_metric = np.ascontiguousarray((self.tcp_metric[:, self._upper[0], self._upper[1]] * doubled).T)
+        if self.tcp_metric is not None:  # the metrics as rows (w x k*k): one matrix product gives every trace
+            self._metric_rows = np.ascontiguousarray(self.tcp_metric.reshape(len(self.tcp_metric), -1))
 
     def covariances(self, J: np.ndarray, gauges: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Least-squares covariances (b x k x k) of designs J (b x n x k) and which are regular (b,)."""
@@ -221,11 +220,13 @@ class Criterion:
         return np.where(regular, value, np.inf)
 
     def value_of_updates(self, V0: np.ndarray, u: np.ndarray, f: np.ndarray, alpha: np.ndarray) -> np.ndarray:
-        """The criterion of ``sigma^2 (V0 + alpha_c u_c u_c^T + u_c f_c^T + f_c u_c^T)`` for each row c.
+        """The criterion of ``sigma^2 (V0 + alpha_c u_c u_c^T + u_c f_c^T + f_c u_c^T)`` for each column c.
 
         Args:
             V0: The common part (k x k), symmetric.
-            u, f: Update vectors (m x k).
+            u, f: Update vectors, one per column (k x m): candidates run along the last axis,
+                so that every elementwise pass and every reduction over k is a pass over
+                contiguous rows of m values.
             alpha: Update weights (m,).
 
         Returns:
@@ -233,18 +234,20 @@ class Criterion:
             ``params`` (their diagonals) and ``tcp`` (traces against the workspace metric).
         """
         s2 = self.sigma**2
+        if self.kind == "d-optimal":
+            uc, fc = u.T[:, :, None], f.T[:, :, None]  # m x k x 1
+            ut, ft = np.transpose(uc, (0, 2, 1)), np.transpose(fc, (0, 2, 1))
+            V = V0[None] + alpha[:, None, None] * uc * ut + uc * ft + fc * ut
+            return self.value_of(s2 * V, np.ones(len(alpha), dtype=bool))
+        # Against a symmetric M, the update alpha u u^T + u f^T + f u^T weighs as u g^T with
+        # g = alpha u + 2 f: its diagonal is u * g, its trace with M is sum_ij u_i g_j M_ij.
+        g = alpha * u + 2.0 * f
         if self.kind == "params":
-            diagonal = np.diagonal(V0)[None, :] + alpha[:, None] * u * u + 2.0 * u * f
-            return np.sqrt(s2 * np.max(diagonal, axis=1))
-        if self.kind == "tcp":  # trace(V M_w) = sum over i <= j of the update's entries times the packed metric
-            i, j = self._upper
-            update = alpha[:, None] * u[:, i] * u[:, j] + f[:, i] * u[:, j] + u[:, i] * f[:, j]
-            traces = np.einsum("ij,wij->w", V0, self.tcp_metric)[None, :] + np.einsum(
-                "mp,pw->mw", update, self._packed_metric
-            )  # einsum: no BLAS threads
-            return np.sqrt(s2 * np.max(traces, axis=1))
-        V = V0[None] + alpha[:, None, None] * u[:, :, None] * u[:, None, :] + u[:, :, None] * f[:, None, :] + f[:, :, None] * u[:, None, :]
-        return self.value_of(s2 * V, np.ones(len(u), dtype=bool))
+            return np.sqrt(s2 * np.max(np.diagonal(V0)[:, None] + u * g, axis=0))
+        k = len(u)
+        traces = self._metric_rows @ (u[:, None, :] * g[None, :, :]).reshape(k * k, -1)  # w x m
+        traces += (self._metric_rows @ V0.reshape(-1))[:, None]  # trace(V0 M_w), common to every candidate
+        return np.sqrt(s2 * np.max(traces, axis=0))
 
 
 class Search(NamedTuple):
@@ -317,22 +320,29 @@ def added_values(candidates: CandidateSet, rows: list[int], criterion: Criterion
     :func:`swap_values` for the formula); None when ``rows`` alone do not identify the
     parameters well (smallest eigenvalue of ``J^T J`` below ``1e3 SINGULAR`` of the largest)."""
     J, g = candidates.jacobian, candidates.gauges
-    Jr, gr = J[rows], g[rows]
+    k = J.shape[1]
+    Jr = J[rows]
     A = Jr.T @ Jr
     eig = np.linalg.eigvalsh(A)
     if eig[0] <= 1e3 * SINGULAR * max(eig[-1], 1e-300):
         return None
     H = np.linalg.inv(A)
-    sums = np.zeros((int(g.max()) + 1, J.shape[1]))  # per gauge, the sum of its rows among ``rows`` (0: unused)
-    np.add.at(sums, gr, Jr)
+    sums = np.zeros((int(g.max()) + 1, k))  # per gauge, the sum of its rows among ``rows`` (0: unused)
+    np.add.at(sums, g[rows], Jr)
     B = sums.T @ sums
-    S = sums[g]  # s of each candidate's gauge (0 for a gauge the design does not use yet)
-    HB = H @ B
-    u = J @ H  # H c for every candidate (H is symmetric)
-    d = 1.0 + np.einsum("mi,mi->m", J, u)
-    f = (S @ H - u @ HB.T) / d[:, None]
-    alpha = (np.einsum("mi,mi->m", u @ B, u) - 2.0 * np.einsum("mi,mi->m", u, S) + 1.0) / d**2 - 1.0 / d
-    return criterion.value_of_updates(H + HB @ H, u, f, alpha)
+    HBH = H @ B @ H
+    # Every candidate c at once, as columns (k x m; a C-ordered view when J is F-ordered, see
+    # build_candidates): u = H c, H B u = (H B H) c and H s (s: the sum of the rows of c's gauge).
+    Jt = J.T
+    uw = np.concatenate([H, HBH]) @ Jt
+    u, HBu = uw[:k], uw[k:]
+    Hs = np.take(H @ sums.T, g, axis=1)
+    d = 1.0 + np.sum(u * Jt, axis=0)
+    us = np.sum(Hs * Jt, axis=0)  # c^T H s
+    uBu = np.sum((B @ u) * u, axis=0)  # u^T B u rather than c^T (H B H) c: 6x closer to the direct value when H is ill-conditioned
+    f = (Hs - HBu) / d
+    alpha = (uBu - 2.0 * us + 1.0) / d**2 - 1.0 / d
+    return criterion.value_of_updates(H + HBH, u, f, alpha)
 
 
 def direct_swap_values(candidates: CandidateSet, chosen: list[int], position: int, criterion: Criterion) -> np.ndarray:
@@ -348,6 +358,13 @@ def direct_swap_values(candidates: CandidateSet, chosen: list[int], position: in
 def exchange(candidates: CandidateSet, start: list[int], criterion: Criterion, swap=None) -> Search:
     """Fedorov exchange from ``start`` until no single replacement improves the criterion.
 
+    Sweeps over the positions in turn; it stops once every position has been tried against
+    the current design without improvement. That is the classic rule (stop after a whole
+    sweep without a swap) without its repeated work: a position tried since the last swap
+    would give the same values again, and so would the swapped position itself (its other
+    readings are unchanged and the reading put there was the best). ``sweeps`` counts as
+    the classic rule does (the sweep of the last swap, plus the clean sweep after it).
+
     ``swap``: how the criterion of every single replacement is computed (default
     :func:`swap_values`; :func:`direct_swap_values` gives the same values more slowly).
     """
@@ -355,17 +372,21 @@ def exchange(candidates: CandidateSet, start: list[int], criterion: Criterion, s
     J, g = candidates.jacobian, candidates.gauges
     chosen = list(start)
     value = float(criterion(J[chosen][None], g[chosen][None])[0])
-    sweeps = swaps = 0
-    improved = True
-    while improved and sweeps < _MAX_SWEEPS:
-        improved, sweeps = False, sweeps + 1
+    swaps = last_swept = settled = 0  # settled: positions in a row known not to improve the current design
+    for sweep in range(1, _MAX_SWEEPS + 1):
         for position in range(len(chosen)):
+            if settled == len(chosen):
+                break
             values = swap(candidates, chosen, position, criterion)
             values[chosen] = np.inf  # no reading twice (the current one is `value`)
             best = int(np.argmin(values))
             if values[best] < value - 1e-12 * abs(value):
-                chosen[position], value, improved, swaps = best, float(values[best]), True, swaps + 1
-    return Search(tuple(chosen), value, sweeps, swaps)
+                chosen[position], value, swaps, last_swept, settled = best, float(values[best]), swaps + 1, sweep, 1
+            else:
+                settled += 1
+        if settled == len(chosen):
+            break
+    return Search(tuple(chosen), value, min(last_swept + 1, _MAX_SWEEPS), swaps)
 
 
 def optimise(candidates: CandidateSet, n: int, criterion: Criterion, seed: int = 0, restarts: int = 3) -> Search:
