@@ -140,3 +140,30 @@ def test_designed_protocols_std_equals_the_direct_covariance(small_space):
         W = small_space.tcp_jacobians
         tcp = np.sqrt([np.trace(Jw @ V @ Jw.T) for Jw in W])
         assert result.assessment.tcp_std_max_mm == pytest.approx(tcp.max(), rel=1e-12)
+
+
+@pytest.mark.parametrize("kind", ["params", "tcp", "d-optimal"])
+def test_best_of_updates_is_the_argmin_of_every_value(rng, kind):
+    """The pruned search for the best candidate (tcp: bounds at a few workspace points)
+    against the argmin of every candidate's value, on random updates and exclusions: mild
+    ones (every candidate's largest trace at the same point, as in the designs) and strong
+    ones (the largest trace at 8 to 28 different points)."""
+    k, m = 6, 300
+    for trial in range(8):
+        W = rng.normal(size=(9 if trial % 2 else 40, 3, k))
+        criterion = Criterion(kind, 0.02, W)
+        u = rng.normal(size=(k, m))
+        if trial < 4 or kind == "d-optimal":  # a strong update is seldom positive definite
+            G = rng.normal(size=(k, k))
+            V0, u, f, alpha = G @ G.T + k * np.eye(k), 0.3 * u, 0.1 * rng.normal(size=(k, m)), rng.uniform(-0.5, 0.5, size=m)
+        else:
+            V0, f, alpha = 0.01 * np.eye(k), 0.3 * u + 0.1 * rng.normal(size=(k, m)), rng.uniform(0.0, 1.0, size=m)
+        values = criterion.value_of_updates(V0, u, f, alpha)
+        assert np.isfinite(values).all()
+        for excluded in ([], rng.choice(m, size=20, replace=False).tolist(), [int(np.argmin(values))]):
+            expected = values.copy()
+            expected[excluded] = np.inf
+            best, value = criterion.best_of_updates(V0, u, f, alpha, excluded)
+            assert best == int(np.argmin(expected)), (kind, trial)
+            assert value == pytest.approx(expected[best], rel=1e-13)
+    assert criterion.best_of_updates(V0, u, f, alpha, list(range(m))) == (0, math.inf)

@@ -24,9 +24,12 @@ Criteria, all minimised:
 Algorithm (deterministic for a seed): a greedy start (add the reading that most improves the
 criterion; while fewer readings than parameters, the regularised D-criterion
 ``log det(J^T J + eps I)``), then Fedorov exchange: sweep over the chosen readings, replace
-each by the candidate that improves the criterion most, until a whole sweep improves nothing.
+each by the candidate that improves the criterion most, until a whole sweep improves nothing
+(it stops once every position has been tried since the last swap: the same answer).
 The same exchange runs from ``restarts`` random starts drawn with ``seed``; the best wins.
-Every criterion value of a sweep is computed for all candidates at once (batched numpy).
+Each replacement is evaluated for all candidates at once (batched numpy, one rank-two
+update per candidate, candidates along the last axis); for ``tcp`` a lower bound at a few
+workspace points rules most candidates out before their traces are computed in full.
 """
 
 from __future__ import annotations
@@ -193,6 +196,10 @@ class Criterion:
         self.tcp_metric = None if tcp_jacobians is None else np.einsum("wai,waj->wij", tcp_jacobians, tcp_jacobians)
         if self.tcp_metric is not None:  # the metrics as rows (w x k*k): one matrix product gives every trace
             self._metric_rows = np.ascontiguousarray(self.tcp_metric.reshape(len(self.tcp_metric), -1))
+            self._tcp_rows = np.ascontiguousarray(tcp_jacobians.reshape(-1, tcp_jacobians.shape[-1]))  # (3w x k)
+        # Workspace points where the winner's TCP std was largest in recent calls of
+        # best_of_updates: where to bound the others first. Only a hint: any set gives the same answer.
+        self._hot: list[int] = []
 
     def covariances(self, J: np.ndarray, gauges: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Least-squares covariances (b x k x k) of designs J (b x n x k) and which are regular (b,)."""
@@ -249,6 +256,46 @@ class Criterion:
         traces += (self._metric_rows @ V0.reshape(-1))[:, None]  # trace(V0 M_w), common to every candidate
         return np.sqrt(s2 * np.max(traces, axis=0))
 
+    def best_of_updates(self, V0: np.ndarray, u: np.ndarray, f: np.ndarray, alpha: np.ndarray, excluded) -> tuple[int, float]:
+        """The update of :meth:`value_of_updates` with the smallest criterion, among the columns
+        not ``excluded``: (its index, its value). The same as the argmin of
+        ``value_of_updates`` with the excluded columns set to inf (the lowest index among
+        equal values; index 0 and inf when every column is excluded)."""
+        if self.kind != "tcp":
+            values = self.value_of_updates(V0, u, f, alpha)
+            values[excluded] = np.inf
+            best = int(np.argmin(values))
+            return best, float(values[best])
+        # Nearly every candidate has its largest TCP std at the same one or two workspace
+        # points. Its traces at a few points bound its criterion from below: only the
+        # candidates whose bound does not exceed the best value found need all w traces.
+        g = alpha * u + 2.0 * f
+        t0 = self._metric_rows @ V0.reshape(-1)  # trace(V0 M_w)
+        points = np.unique(np.concatenate([self._hot, np.argsort(t0)[-2:]])).astype(int)
+        rows = (3 * points[:, None] + np.arange(3)).ravel()  # their TCP Jacobian rows
+        Ju, Jg = self._tcp_rows[rows] @ u, self._tcp_rows[rows] @ g  # trace(M_w u g^T) = sum_a (J_wa u)(J_wa g)
+        bound = t0[points] + np.sum((Ju * Jg).reshape(len(points), 3, -1), axis=1).T  # (m x points)
+        bound = np.max(bound, axis=1)
+        bound[excluded] = np.inf
+        first = int(np.argmin(bound))
+        if not np.isfinite(bound[first]):
+            return 0, math.inf
+        k = len(u)
+
+        def traces(columns: np.ndarray) -> np.ndarray:  # as value_of_updates computes them
+            out = self._metric_rows @ (u[:, None, columns] * g[None, :, columns]).reshape(k * k, -1)
+            out += t0[:, None]
+            return out
+
+        reach = float(np.max(traces(np.array([first]))))
+        # 1e-9: the bound and the traces are rounded differently; a candidate within it is computed in full.
+        maybe = np.flatnonzero(bound <= reach + 1e-9 * abs(reach))
+        full = traces(maybe)
+        largest = np.max(full, axis=0)
+        j = int(np.argmin(largest))
+        self._hot = [int(np.argmax(full[:, j])), *self._hot[:5]]
+        return int(maybe[j]), float(np.sqrt(self.sigma**2 * largest[j]))
+
 
 class Search(NamedTuple):
     """A finished exchange: chosen candidate indices, criterion value, sweeps, swaps."""
@@ -275,10 +322,9 @@ def greedy(candidates: CandidateSet, n: int, criterion: Criterion) -> list[int]:
     eps = 1e-8 * float(np.max(np.sum(J * J, axis=0)))
     chosen: list[int] = []
     for _ in range(n):
-        added = added_values(candidates, chosen, criterion) if len(chosen) >= k else None
-        if added is not None:
-            added[chosen] = np.inf
-            chosen.append(int(np.argmin(added)))
+        terms = update_terms(candidates, chosen) if len(chosen) >= k else None
+        if terms is not None:
+            chosen.append(criterion.best_of_updates(*terms, chosen)[0])
             continue
         rest = np.setdiff1d(np.arange(len(J)), chosen)
         Js = np.concatenate([np.broadcast_to(J[chosen], (len(rest), len(chosen), k)), J[rest][:, None, :]], axis=1)
@@ -315,10 +361,30 @@ def swap_values(candidates: CandidateSet, chosen: list[int], position: int, crit
     return values if values is not None else direct_swap_values(candidates, chosen, position, criterion)
 
 
+def best_swap(candidates: CandidateSet, chosen: list[int], position: int, criterion: Criterion) -> tuple[int, float]:
+    """The best replacement of reading ``position`` by a candidate not in ``chosen``: (its
+    index, the criterion then); the argmin of :func:`swap_values` without computing every
+    value in full where the criterion can rule candidates out (:meth:`Criterion.best_of_updates`)."""
+    terms = update_terms(candidates, [k for j, k in enumerate(chosen) if j != position])
+    if terms is not None:
+        return criterion.best_of_updates(*terms, chosen)
+    values = direct_swap_values(candidates, chosen, position, criterion)
+    values[chosen] = np.inf
+    best = int(np.argmin(values))
+    return best, float(values[best])
+
+
 def added_values(candidates: CandidateSet, rows: list[int], criterion: Criterion) -> np.ndarray | None:
     """Criterion of the design of readings ``rows`` plus each candidate in turn (see
     :func:`swap_values` for the formula); None when ``rows`` alone do not identify the
     parameters well (smallest eigenvalue of ``J^T J`` below ``1e3 SINGULAR`` of the largest)."""
+    terms = update_terms(candidates, rows)
+    return None if terms is None else criterion.value_of_updates(*terms)
+
+
+def update_terms(candidates: CandidateSet, rows: list[int]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
+    """``(V0, u, f, alpha)`` of :func:`swap_values`'s formula for the design ``rows`` plus each
+    candidate (u, f: k x m, one column per candidate); None as for :func:`added_values`."""
     J, g = candidates.jacobian, candidates.gauges
     k = J.shape[1]
     Jr = J[rows]
@@ -342,7 +408,7 @@ def added_values(candidates: CandidateSet, rows: list[int], criterion: Criterion
     uBu = np.sum((B @ u) * u, axis=0)  # u^T B u rather than c^T (H B H) c: 6x closer to the direct value when H is ill-conditioned
     f = (Hs - HBu) / d
     alpha = (uBu - 2.0 * us + 1.0) / d**2 - 1.0 / d
-    return criterion.value_of_updates(H + HBH, u, f, alpha)
+    return H + HBH, u, f, alpha
 
 
 def direct_swap_values(candidates: CandidateSet, chosen: list[int], position: int, criterion: Criterion) -> np.ndarray:
@@ -365,10 +431,10 @@ def exchange(candidates: CandidateSet, start: list[int], criterion: Criterion, s
     readings are unchanged and the reading put there was the best). ``sweeps`` counts as
     the classic rule does (the sweep of the last swap, plus the clean sweep after it).
 
-    ``swap``: how the criterion of every single replacement is computed (default
-    :func:`swap_values`; :func:`direct_swap_values` gives the same values more slowly).
+    ``swap``: how the criterion of every single replacement is computed (default:
+    :func:`best_swap`, which finds the best without every value in full; :func:`swap_values`
+    computes them all, :func:`direct_swap_values` the same more slowly).
     """
-    swap = swap or swap_values
     J, g = candidates.jacobian, candidates.gauges
     chosen = list(start)
     value = float(criterion(J[chosen][None], g[chosen][None])[0])
@@ -377,11 +443,15 @@ def exchange(candidates: CandidateSet, start: list[int], criterion: Criterion, s
         for position in range(len(chosen)):
             if settled == len(chosen):
                 break
-            values = swap(candidates, chosen, position, criterion)
-            values[chosen] = np.inf  # no reading twice (the current one is `value`)
-            best = int(np.argmin(values))
-            if values[best] < value - 1e-12 * abs(value):
-                chosen[position], value, swaps, last_swept, settled = best, float(values[best]), swaps + 1, sweep, 1
+            if swap is None:
+                best, best_value = best_swap(candidates, chosen, position, criterion)
+            else:
+                values = swap(candidates, chosen, position, criterion)
+                values[chosen] = np.inf  # no reading twice (the current one is `value`)
+                best = int(np.argmin(values))
+                best_value = float(values[best])
+            if best_value < value - 1e-12 * abs(value):
+                chosen[position], value, swaps, last_swept, settled = best, best_value, swaps + 1, sweep, 1
             else:
                 settled += 1
         if settled == len(chosen):
