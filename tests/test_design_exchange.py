@@ -24,6 +24,7 @@ from orthoglide_pin.study.design import (
     Criterion,
     design_in,
     design_space,
+    greedy,
     optimise,
 )
 from orthoglide_pin.study.sensitivity import ReadingSensitivity
@@ -167,3 +168,25 @@ def test_best_of_updates_is_the_argmin_of_every_value(rng, kind):
             assert best == int(np.argmin(expected)), (kind, trial)
             assert value == pytest.approx(expected[best], rel=1e-13)
     assert criterion.best_of_updates(V0, u, f, alpha, list(range(m))) == (0, math.inf)
+
+
+@pytest.mark.parametrize("kind", ["params", "tcp", "d-optimal"])
+def test_greedy_from_the_spaces_start_equals_greedy_from_nothing(small_space, kind):
+    """The first five readings of every greedy start, computed once per space, change nothing."""
+    c = small_space.candidates
+    assert len(small_space.greedy_start) == len(SIX_PARAMETERS) - 1
+    criterion = Criterion(kind, 0.01, small_space.tcp_jacobians)
+    for n in (6, 9):
+        assert greedy(c, n, criterion, small_space.greedy_start) == greedy(c, n, criterion)
+
+
+def test_a_design_with_dropped_parameters_searches_as_from_nothing(small_space):
+    """With parameters dropped (``drop_unreachable``), the space's start (for all its columns)
+    must not be used: the search equals one on the kept columns alone."""
+    space = design_space(PROTOTYPE, "six+offsets", grid=3, fractions=(0.3, 0.5, 0.7), sensitivity=small_space.sensitivity)
+    assert not space.identifiability.identifiable and space.greedy_start == ()
+    result = design_in(space, 12, "params", sigma_mm=0.01, restarts=1, drop_unreachable=True)
+    kept = [space.names.index(n) for n in result.assessment.parameters]
+    candidates = space.candidates._replace(jacobian=space.candidates.jacobian[:, kept])
+    alone = optimise(candidates, 12, Criterion("params", 0.01, space.tcp_jacobians[:, :, kept]), seed=0, restarts=1)
+    assert result.search == alone

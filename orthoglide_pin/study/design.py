@@ -311,17 +311,18 @@ def _regularised_d(J: np.ndarray, eps: float) -> np.ndarray:
     return -np.linalg.slogdet(A)[1]
 
 
-def greedy(candidates: CandidateSet, n: int, criterion: Criterion) -> list[int]:
+def greedy(candidates: CandidateSet, n: int, criterion: Criterion, start: tuple[int, ...] = ()) -> list[int]:
     """Add readings one at a time, each the best for the criterion given those before.
 
     Once the readings chosen identify the parameters, every candidate's addition is one
-    rank-two update (:func:`added_values`); before, the direct batched formula.
+    rank-two update (:func:`added_values`); before, the direct batched formula. ``start``:
+    the first readings, already chosen (:func:`regularised_start` of the same candidates).
     """
     J, g = candidates.jacobian, candidates.gauges
     k = J.shape[1]
     eps = 1e-8 * float(np.max(np.sum(J * J, axis=0)))
-    chosen: list[int] = []
-    for _ in range(n):
+    chosen = list(start)
+    for _ in range(n - len(chosen)):
         terms = update_terms(candidates, chosen) if len(chosen) >= k else None
         if terms is not None:
             chosen.append(criterion.best_of_updates(*terms, chosen)[0])
@@ -334,6 +335,17 @@ def greedy(candidates: CandidateSet, n: int, criterion: Criterion) -> list[int]:
             values = _regularised_d(Js, eps)
         chosen.append(int(rest[int(np.argmin(values))]))
     return chosen
+
+
+def regularised_start(candidates: CandidateSet) -> tuple[int, ...]:
+    """The first k - 1 readings of every greedy start on ``candidates`` (k parameters): no
+    design of fewer than k readings identifies, so :func:`greedy` picks them by the
+    regularised D-criterion alone, whatever the criterion. Computed once, they serve every
+    design in the same candidates (:class:`DesignSpace`)."""
+    k = candidates.jacobian.shape[1]
+    if len(candidates.readings) < k:
+        return ()
+    return tuple(greedy(candidates, k - 1, Criterion("d-optimal", 1.0)))  # the first k - 1 steps never call the criterion
 
 
 def swap_values(candidates: CandidateSet, chosen: list[int], position: int, criterion: Criterion) -> np.ndarray:
@@ -459,9 +471,14 @@ def exchange(candidates: CandidateSet, start: list[int], criterion: Criterion, s
     return Search(tuple(chosen), value, min(last_swept + 1, _MAX_SWEEPS), swaps)
 
 
-def optimise(candidates: CandidateSet, n: int, criterion: Criterion, seed: int = 0, restarts: int = 3) -> Search:
-    """Greedy start and ``restarts`` seeded random starts, each improved by exchange; the best."""
-    best = exchange(candidates, greedy(candidates, n, criterion), criterion)
+def optimise(
+    candidates: CandidateSet, n: int, criterion: Criterion, seed: int = 0, restarts: int = 3, start: tuple[int, ...] = ()
+) -> Search:
+    """Greedy start and ``restarts`` seeded random starts, each improved by exchange; the best.
+
+    ``start``: the greedy start's first readings if known (:func:`regularised_start`).
+    """
+    best = exchange(candidates, greedy(candidates, n, criterion, start), criterion)
     rng = np.random.default_rng(seed)
     for _ in range(restarts):
         start = sorted(rng.choice(len(candidates.readings), size=n, replace=False).tolist())
@@ -573,6 +590,8 @@ class DesignSpace(NamedTuple):
         seconds: Wall time of building the space [s].
         sensitivity: The reading sensitivity of the nominal machine the space was built with.
         identifiability: What the whole candidate set identifies of ``names``.
+        greedy_start: :func:`regularised_start` of the candidates (all ``names``), shared by
+            every greedy start in the space; empty when the set does not identify ``names``.
     """
 
     names: tuple[str, ...]
@@ -583,6 +602,7 @@ class DesignSpace(NamedTuple):
     seconds: float
     sensitivity: ReadingSensitivity
     identifiability: Identifiability
+    greedy_start: tuple[int, ...] = ()
 
 
 def design_space(
@@ -606,15 +626,20 @@ def design_space(
     candidates = build_candidates(sensitivity, names, limits or GaugeLimits(), grid, fractions, readings)
     reference = reference_protocol(sensitivity.geometry)
     index: dict[tuple, int] = {}
+    info = analyse(candidates.jacobian, names)
+    tcp_jacobians = workspace_tcp_jacobians(sensitivity, names)
+    reference_jacobian = scale_to_boundary_units(sensitivity.jacobian(names, reference.design), names)
+    greedy_start = regularised_start(candidates) if info.identifiable else ()
     return DesignSpace(
         names,
         candidates,
-        workspace_tcp_jacobians(sensitivity, names),
-        scale_to_boundary_units(sensitivity.jacobian(names, reference.design), names),
+        tcp_jacobians,
+        reference_jacobian,
         np.array([index.setdefault(r.gauge, len(index)) for r in reference.readings]),
         time.perf_counter() - started,
         sensitivity,
-        analyse(candidates.jacobian, names),
+        info,
+        greedy_start,
     )
 
 
@@ -706,7 +731,8 @@ def design_in(
         names = kept
         _check_count(n_readings, names)
     tcp_jacobians = space.tcp_jacobians[:, :, columns]
-    search = optimise(candidates, n_readings, Criterion(criterion, sigma_mm, tcp_jacobians), seed, restarts)
+    start = space.greedy_start if columns == slice(None) else ()  # the space's start is for all its columns
+    search = optimise(candidates, n_readings, Criterion(criterion, sigma_mm, tcp_jacobians), seed, restarts, start)
     order = sorted(search.chosen, key=lambda k: (candidates.gauges[k], candidates.readings[k].tcp))
     protocol = Protocol(tuple(_named(candidates.readings[k], j) for j, k in enumerate(order, start=1)))
     assessment = assess(candidates.jacobian[order], candidates.gauges[order], names, sigma_mm, tcp_jacobians)
