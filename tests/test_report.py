@@ -1,4 +1,5 @@
 import json
+from pathlib import Path
 
 import pytest
 
@@ -8,6 +9,8 @@ from orthoglide_pin.errors import OrthoglideError
 from orthoglide_pin.files import FOLDER_MARKER
 from orthoglide_pin.report import plots as plots_module
 from orthoglide_pin.report.report import QUICK, write_report
+
+from .test_plots import unnamed_axes
 
 FILES = {
     "report.md",
@@ -21,10 +24,20 @@ FILES = {
 }
 
 
-def test_quick_report_writes_every_file(tmp_path, capsys):
+def test_quick_report_writes_every_file(tmp_path, capsys, monkeypatch):
     out = tmp_path / "rep"
+    figures = {}
+    real_save = plots_module.save
+
+    def keep(fig, path):  # every figure leaves through plots.save: look at it there
+        figures[Path(path).name] = fig
+        return real_save(fig, path)
+
+    monkeypatch.setattr(plots_module, "save", keep)
     assert main(["report", "--out", str(out), "--quick"]) == 0
     assert FILES <= {p.name for p in out.iterdir()}
+    assert {name for name in FILES if name.endswith(".png")} <= set(figures)
+    assert {name: unnamed_axes(fig) for name, fig in figures.items()} == {name: [] for name in figures}
     data = json.loads((out / "report.json").read_text())
     assert data["six_parameters"]["max_tcp_difference_mm"] < 1e-9
     assert data["identifiability"]["all (six)"]["rank"] == 6

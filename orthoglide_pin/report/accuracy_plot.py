@@ -30,54 +30,52 @@ def slice_levels(result: AccuracyMap, count: int = 3) -> list[float]:
 
 
 def accuracy_slices(result: AccuracyMap, title: str, path: str | Path) -> Path:
-    """Write ``path`` (PNG): |error| [mm] on z slices, one shared colour scale."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    """Write ``path`` (PNG): |error| [mm] on z slices, one shared colour scale and one pair
+    of x-y axes shared by the panels (named on the outer ones)."""
+    from . import plots  # matplotlib only when a picture is asked for
 
     levels = slice_levels(result)
     vmax = max(result.max * 1e3, 1e-12)
-    fig, axes = plt.subplots(1, len(levels), figsize=(4.4 * len(levels) + 1.0, 4.4), squeeze=False, layout="constrained")
+    width = 4.0 * len(levels) + 1.45
+    fig, axes = plots.figure(width, 4.4, left=0.75, right=1.4, bottom=0.55, top=0.75, cols=len(levels), wgap=0.3, share=True, dpi=100)
     for ax, level in zip(axes[0], levels):
         mesh = _slice(ax, result, level, vmax)
+        ax.label_outer()
         worst = result.norms[np.abs(result.targets[:, 2] - level) < 1e-12].max() * 1e3
-        ax.set_title(f"z = {level * 1e3:g} mm (max {worst:.3g} mm)", fontsize=9)
-    fig.colorbar(mesh, ax=axes[0].tolist(), label="|TCP error| [mm] (linear, from 0)")
+        plots.title(ax, f"z = {level * 1e3:g} mm (max {worst:.3g} mm)", fontsize=9)
+    colorbar_axes = fig.add_axes((1.0 - 1.05 / width, 0.55 / 4.4, 0.2 / width, 1.0 - 1.3 / 4.4))
+    plots.colorbar(fig, mesh, "|TCP error| [mm] (linear, from 0)", cax=colorbar_axes)
     fig.suptitle(f"{title}: max {result.max * 1e3:.3g} mm, rms {result.rms * 1e3:.3g} mm (blank: outside the workspace)", fontsize=10)
-    path = Path(path)
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-    return path
+    return plots.save(fig, path)
 
 
 def accuracy_comparison(maps: dict[str, AccuracyMap], path: str | Path) -> Path:
     """Write ``path`` (PNG): one row per controller model, the same z slices (those of
     the first map) and one linear colour scale from 0 for every panel."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from . import plots  # matplotlib only when a picture is asked for
 
     first = next(iter(maps.values()))
     levels = slice_levels(first)
     vmax = max(max(m.max for m in maps.values()) * 1e3, 1e-12)
-    width, height = 3.6 * len(levels) + 1.2, 3.3 * len(maps)
-    fig, axes = plt.subplots(len(maps), len(levels), figsize=(width, height), squeeze=False)
-    # A fixed layout (margins in inches): the constrained layout engine took most of the
-    # section's plotting time for these 15 panels.
-    fig.subplots_adjust(left=0.75 / width, right=1.0 - 1.3 / width, bottom=0.55 / height, top=1.0 - 0.8 / height, wspace=0.45, hspace=0.45)
+    width, height = 3.6 * len(levels) + 1.35, 3.1 * len(maps) + 0.3
+    # A fixed layout (margins in inches; the constrained layout engine took most of the
+    # section's plotting time) and one pair of x-y axes shared by every panel, named on
+    # the outer ones: columns are titled with their slice, rows with their controller
+    # model (beside the y axis), instead of nine titles and nine pairs of axis labels.
+    fig, axes = plots.figure(
+        width, height, left=0.9, right=1.3, bottom=0.55, top=0.75, rows=len(maps), cols=len(levels), wgap=0.3, hgap=0.3, share=True, dpi=90
+    )
     for row, (label, result) in zip(axes, maps.items()):
         for ax, level in zip(row, levels):
             mesh = _slice(ax, result, level, vmax)
-            ax.set_title(f"{label}: z = {level * 1e3:g} mm", fontsize=8)
-    colorbar_axes = fig.add_axes((1.0 - 0.95 / width, 0.1, 0.2 / width, 0.8))
-    fig.colorbar(mesh, cax=colorbar_axes, label="|TCP error| [mm] (linear, from 0)")
+            ax.label_outer()
+        row[0].set_ylabel(f"{label}\ntarget y [mm]", fontsize=8)
+    for ax, level in zip(axes[0], levels):
+        plots.title(ax, f"z = {level * 1e3:g} mm", fontsize=9)
+    colorbar_axes = fig.add_axes((1.0 - 0.95 / width, 0.55 / height, 0.2 / width, 1.0 - 1.3 / height))
+    plots.colorbar(fig, mesh, "|TCP error| [mm] (linear, from 0)", cax=colorbar_axes)
     fig.suptitle("TCP error of the true machine per controller model (blank: outside the workspace)", fontsize=10)
-    path = Path(path)
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
-    return path
+    return plots.save(fig, path)
 
 
 def _slice(ax, result: AccuracyMap, level: float, vmax: float):
@@ -88,7 +86,7 @@ def _slice(ax, result: AccuracyMap, level: float, vmax: float):
     for (x, y, _), e in zip(result.targets[on], result.norms[on]):
         values[index[round(y, 12)], index[round(x, 12)]] = e * 1e3
     mesh = ax.pcolormesh(axis_mm, axis_mm, np.ma.masked_invalid(values), shading="nearest", cmap="viridis", vmin=0.0, vmax=vmax)
-    ax.set_xlabel("target x [mm]", fontsize=8)
-    ax.set_ylabel("target y [mm]", fontsize=8)
-    ax.set_aspect("equal")
+    from . import plots
+
+    plots.workspace_axes(ax, "target", fontsize=8)
     return mesh
