@@ -31,7 +31,7 @@ def slice_levels(result: AccuracyMap, count: int = 3) -> list[float]:
 
 def accuracy_slices(result: AccuracyMap, title: str, path: str | Path) -> Path:
     """Write ``path`` (PNG): |error| [mm] on z slices, one shared colour scale and one pair
-    of x-y axes shared by the panels (named on the outer ones)."""
+    of x-y axes shared by the panels (named and ticked on the outer ones)."""
     from . import plots  # matplotlib only when a picture is asked for
 
     levels = slice_levels(result)
@@ -40,7 +40,7 @@ def accuracy_slices(result: AccuracyMap, title: str, path: str | Path) -> Path:
     fig, axes = plots.figure(width, 4.4, left=0.75, right=1.4, bottom=0.55, top=0.75, cols=len(levels), wgap=0.3, share=True, dpi=100)
     for ax, level in zip(axes[0], levels):
         mesh = _slice(ax, result, level, vmax)
-        ax.label_outer()
+        ax.label_outer(remove_inner_ticks=True)
         worst = result.norms[np.abs(result.targets[:, 2] - level) < 1e-12].max() * 1e3
         plots.title(ax, f"z = {level * 1e3:g} mm (max {worst:.3g} mm)", fontsize=9)
     colorbar_axes = fig.add_axes((1.0 - 1.05 / width, 0.55 / 4.4, 0.2 / width, 1.0 - 1.3 / 4.4))
@@ -59,16 +59,17 @@ def accuracy_comparison(maps: dict[str, AccuracyMap], path: str | Path) -> Path:
     vmax = max(max(m.max for m in maps.values()) * 1e3, 1e-12)
     width, height = 3.6 * len(levels) + 1.35, 3.1 * len(maps) + 0.3
     # A fixed layout (margins in inches; the constrained layout engine took most of the
-    # section's plotting time) and one pair of x-y axes shared by every panel, named on
-    # the outer ones: columns are titled with their slice, rows with their controller
-    # model (beside the y axis), instead of nine titles and nine pairs of axis labels.
+    # section's plotting time) and one pair of x-y axes shared by every panel, named and
+    # ticked on the outer ones: columns are titled with their slice, rows with their
+    # controller model (beside the y axis), instead of nine titles, nine pairs of axis
+    # labels and nine sets of ticks (each tick is a few milliseconds).
     fig, axes = plots.figure(
         width, height, left=0.9, right=1.3, bottom=0.55, top=0.75, rows=len(maps), cols=len(levels), wgap=0.3, hgap=0.3, share=True, dpi=90
     )
     for row, (label, result) in zip(axes, maps.items()):
         for ax, level in zip(row, levels):
             mesh = _slice(ax, result, level, vmax)
-            ax.label_outer()
+            ax.label_outer(remove_inner_ticks=True)
         row[0].set_ylabel(f"{label}\ntarget y [mm]", fontsize=8)
     for ax, level in zip(axes[0], levels):
         plots.title(ax, f"z = {level * 1e3:g} mm", fontsize=9)

@@ -10,8 +10,8 @@ numbers are in the commit messages):
   the axes and of its colour bars at every draw;
 - histograms as one step patch (``stairs``) instead of one rectangle per bin, one legend per
   figure when every panel would repeat it;
-- PNG written at zlib level 1 (:data:`PNG_OPTIONS`): a few tenths of a second less, files
-  about twice as large.
+- PNG written at zlib level 1 (:data:`PNG_OPTIONS`): the Monte Carlo figure encodes in
+  43 ms instead of 66 at the default level 6, the file ~5 % larger.
 
 Every figure leaves through :func:`save`, the one place a test can look at the figure's
 artists (labels, data) before they become pixels.
@@ -28,7 +28,7 @@ from matplotlib.ticker import FixedLocator, Formatter, Locator, LogFormatterMath
 
 #: Dots per inch of the PNG files (the 7-point tick labels of the heat map stay readable).
 DPI = 110
-#: Pillow's PNG options: zlib level 1 encodes several times faster than the default 6.
+#: Pillow's PNG options: zlib level 1 encodes ~1.5x faster than the default 6, files ~5 % larger.
 PNG_OPTIONS = {"compress_level": 1}
 
 
@@ -287,11 +287,13 @@ def workspace_difference(x_mm, y_mm, maps: dict[str, np.ndarray], path: Path, sl
 
 def monte_carlo_histograms(errors_mm: np.ndarray, predicted_std_mm: np.ndarray, labels, path: Path) -> Path:
     """Histogram of each estimate's Monte Carlo error [mm] (density, 30 bins) against the
-    normal law of eq. (12)'s std; one legend for the figure, above the panels."""
+    normal law of eq. (12)'s std; one legend for the figure, above the panels. The panels
+    of a row (estimates of one kind, about the same std) share their density axis, named
+    and numbered on the left one."""
     n = errors_mm.shape[1]
     cols = 3
     rows = int(np.ceil(n / cols))
-    fig, axes = figure(11.0, 0.5 + 2.8 * rows, left=0.55, right=0.2, bottom=0.45, top=0.75, rows=rows, cols=cols, wgap=0.8, hgap=1.0)
+    fig, axes = figure(11.0, 0.5 + 2.8 * rows, left=0.75, right=0.2, bottom=0.45, top=0.75, rows=rows, cols=cols, wgap=0.35, hgap=1.0)
     for k, ax in enumerate(np.ravel(axes)):
         if k >= n:
             ax.axis("off")
@@ -305,7 +307,11 @@ def monte_carlo_histograms(errors_mm: np.ndarray, predicted_std_mm: np.ndarray, 
         title(ax, f"{labels[k]}\nsample std {e.std(ddof=1):.3g} mm, formula {s:.3g} mm", fontsize=9)
         ax.set_xlabel("estimate - truth [mm]")
         ax.locator_params(nbins=4)  # a few ticks: nine panels of tick objects and texts
-        ax.set_ylabel("density [1/mm]")
+        if k % cols:
+            ax.sharey(axes.flat[k - k % cols])
+            ax.tick_params(axis="y", labelleft=False)
+        else:
+            ax.set_ylabel("density [1/mm]")
     if n:
         fig.legend(handles=[bars, law], loc="upper center", ncols=2, fontsize=9, frameon=False)
     return save(fig, path)
