@@ -92,15 +92,9 @@ def test_identified_geometry_predicts_the_readings_left_by_the_residuals(non_nom
     assert result.rms_after < 1e-2 * result.rms_before
 
 
-@pytest.mark.parametrize(
-    "model, readings_target, jacobian_target",
-    [
-        ("full", (MeasurementModel, "readings"), (MeasurementModel, "jacobian")),
-        ("pss", (identification, "pss_readings"), (identification, "pss_readings_jacobian")),
-    ],
-)
-def test_nonlinear_fit_uses_the_exact_jacobian(monkeypatch, model, readings_target, jacobian_target):
-    calls = {"readings": 0, "jacobian": 0}
+def count_calls(monkeypatch, targets: dict) -> dict:
+    """Count the calls of ``{key: (owner, attribute)}``; returns the live counts."""
+    calls = dict.fromkeys(targets, 0)
 
     def counted(key, function):
         def wrapper(*args, **kwargs):
@@ -109,16 +103,47 @@ def test_nonlinear_fit_uses_the_exact_jacobian(monkeypatch, model, readings_targ
 
         return wrapper
 
-    for key, (owner, attribute) in (("readings", readings_target), ("jacobian", jacobian_target)):
+    for key, (owner, attribute) in targets.items():
         monkeypatch.setattr(owner, attribute, counted(key, getattr(owner, attribute)))
-    truth = random_six_parameters(np.random.default_rng(2), 0.002)
+    return calls
+
+
+#: A start beyond the paper's assumptions (an actuator tilt): the full model's fit runs on
+#: its own Jacobian (within them it starts from the PSS fit, see below).
+TILTED_START = PROTOTYPE.replace(axis_tilt=((0.002, 0.0), (0.0, 0.0), (0.0, 0.0)))
+
+
+@pytest.mark.parametrize(
+    "model, readings_target, jacobian_target, method",
+    [
+        ("full", (MeasurementModel, "readings"), (MeasurementModel, "jacobian"), "gauss-newton"),
+        ("full", (MeasurementModel, "readings"), (MeasurementModel, "jacobian"), "lm"),
+        ("pss", (identification, "pss_readings"), (identification, "pss_readings_jacobian"), "gauss-newton"),
+        ("pss", (identification, "pss_readings"), (identification, "pss_readings_jacobian"), "lm"),
+    ],
+)
+def test_nonlinear_fit_uses_the_exact_jacobian(monkeypatch, model, readings_target, jacobian_target, method):
+    calls = count_calls(monkeypatch, {"readings": readings_target, "jacobian": jacobian_target})
+    start = TILTED_START if model == "full" else PROTOTYPE
+    truth = start.replace(**{f: getattr(random_six_parameters(np.random.default_rng(2), 0.002), f) for f in ("drho", "dL")})
     readings = full_model_readings(truth).readings if model == "full" else pss_readings(truth)
-    result = identify_nonlinear(readings, "all", model=model)
+    result = identify_nonlinear(readings, "all", start=start, model=model, method=method)
     np.testing.assert_allclose(list(result.parameters.values()), [*truth.drho, *truth.dL], rtol=0, atol=1e-12)
     # the start's prediction, scipy's check of x0, then one per counted evaluation: a
     # finite-difference Jacobian would add six evaluations per Jacobian
     assert calls["readings"] <= result.iterations + 2
     assert calls["jacobian"] >= 2  # the identifiability check at the start and the fit's
+
+
+def test_full_fit_within_the_assumptions_is_the_pss_fit_checked_by_the_full_model(monkeypatch):
+    """Six parameters from a start within the paper's assumptions: the PSS fit, then the full
+    model's readings at its estimate (one evaluation beside the start's), which leave no step."""
+    calls = count_calls(monkeypatch, {key: (MeasurementModel, key) for key in ("readings", "jacobian")})
+    truth = random_six_parameters(np.random.default_rng(2), 0.002)
+    result = identify_nonlinear(full_model_readings(truth).readings, "all")
+    np.testing.assert_allclose(list(result.parameters.values()), [*truth.drho, *truth.dL], rtol=0, atol=1e-12)
+    assert calls == {"readings": 2, "jacobian": 1} and result.iterations == 1
+    np.testing.assert_allclose(result.jacobian, ReadingSensitivity(result.geometry).jacobian(SIX_PARAMETERS), rtol=0, atol=1e-14)
 
 
 def test_linear_fit_records_its_jacobian_and_one_iteration(non_nominal_start):

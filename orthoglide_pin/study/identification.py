@@ -301,11 +301,12 @@ def identify_nonlinear(
 
     try:
         if method == "gauss-newton":
-            x0 = _pss_warm_start(readings, names, start, model, closure, tolerance, combine, measurement)
-            if x0 is None:
+            warm = _pss_warm_start(readings, names, start, model, closure, tolerance, combine, measurement)
+            if warm is None:
                 x0, r0, J = np.zeros(len(names)), -before, J0
             else:
-                r0, J = residual(x0), jac(x0)
+                x0, J = warm
+                r0 = residual(x0)
             x, after, jacobian, evaluations = _gauss_newton(residual, jac, x0, r0, J, tolerance)
         else:
             x, after, jacobian, evaluations = _least_squares(residual, jac, len(names), tolerance)
@@ -321,22 +322,29 @@ def identify_nonlinear(
     return IdentificationResult(dict(zip(names, map(float, x))), before, -after, geometry, evaluations, jacobian)
 
 
-def _pss_warm_start(readings, names, start, model, closure, tolerance, combine, measurement) -> np.ndarray | None:
-    """The PSS model's fit, where it is the full rigid model's: the full fit's first iterate, or None.
+def _pss_warm_start(readings, names, start, model, closure, tolerance, combine, measurement) -> tuple[np.ndarray, np.ndarray] | None:
+    """The PSS model's fit and its Jacobian there, where the PSS model is the full rigid model
+    (the full fit's first iterate and Jacobian), or None.
 
     With only the six parameters of the paper, from a start that satisfies its assumptions,
     every iterate does too, and there the full model's readings *are* the PSS model's
-    (eqs. 2-5; to 1e-17 m, the report's model validation): its fit (the stacked Gauss-Newton
-    of :mod:`~orthoglide_pin.study.batch_identification`, closed-form and nearly free) leaves
-    the full model a step of rounding size. The full model still decides: the
-    fit ends on its own Jacobian's step (:func:`~orthoglide_pin.study.gauss_newton.gauss_newton`).
+    (eqs. 2-5), and so are their Jacobians: to 1e-17 m and 1e-15 m/m
+    (``tests/test_gauss_newton.py``, the report's model validation). The PSS fit (the
+    stacked Gauss-Newton of :mod:`~orthoglide_pin.study.batch_identification`, closed form)
+    then leaves the full model a step of rounding size. The full model's readings still
+    decide: the fit ends on the step they give (:func:`~orthoglide_pin.study.gauss_newton.gauss_newton`),
+    and any larger step is taken with the full model's own Jacobian.
     """
     pss = model == "full" and closure == "rigid" and measurement.gauge_model == "midline"
     if not (pss and start.satisfies_paper_assumptions and all(n in SIX_PARAMETERS for n in names)):
         return None
     from .batch_identification import identify_pss_batch  # it imports this module
 
-    return identify_pss_batch(readings[None, :], names, start, measurement.design(start), combine, tolerance).parameters[0]
+    design = measurement.design(start)
+    x = identify_pss_batch(readings[None, :], names, start, design, combine, tolerance).parameters[0]
+    S = _combination(combine, len(design.observations))
+    J = pss_readings_jacobian(_with_parameters(start, names, x), design)[:, [SIX_PARAMETERS.index(n) for n in names]]
+    return x, S @ J
 
 
 def _gauss_newton(residual, jac, x0: np.ndarray, r0: np.ndarray, J0: np.ndarray, tolerance: float):
