@@ -13,7 +13,7 @@ from orthoglide_pin.machine.model import OrthoglideModel
 from orthoglide_pin.machine.postures import tcp_position
 from orthoglide_pin.machine.pss import PSSModel
 from orthoglide_pin.study.accuracy import accuracy_map
-from orthoglide_pin.study.compensation import WorkspaceError, commands, compensate
+from orthoglide_pin.study.compensation import WorkspaceError, check_reachable, commands, compensate, reachable, workspace_grid
 
 #: Errors beyond the paper's assumptions: the PSS model is no longer the machine.
 TILTED = PROTOTYPE.replace(
@@ -145,6 +145,22 @@ def test_accuracy_map_is_one_compensation_per_target(actual, model):
         rho = compensate(controller, target).rho
         np.testing.assert_array_equal(commands(controller, target).rho, rho)
         np.testing.assert_allclose(true_tcp(actual, rho) - target, error, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("scale", [1.0, 1.5, 4.0])
+def test_reachable_targets_are_those_compensate_accepts(scale):
+    # the cube, and cubes beyond it (out of the limits, then out of a leg's reach: one at a time)
+    machine = Machine(TILTED)
+    grid = workspace_grid(machine, 5) * scale
+    expected = []
+    for target in grid:
+        try:
+            check_reachable(machine, target)
+            expected.append(True)
+        except WorkspaceError:
+            expected.append(False)
+    np.testing.assert_array_equal(reachable(machine, grid), expected)
+    assert 0 < sum(expected) < len(grid) or scale == 1.0
 
 
 def test_accuracy_command(capsys, tmp_path):

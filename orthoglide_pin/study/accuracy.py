@@ -19,7 +19,7 @@ import numpy as np
 
 from ..machine.machine import Machine
 from ..machine.postures import tcp_position
-from .compensation import check_reachable, commands, reachable, workspace_grid
+from .compensation import commands, reachable, workspace_grid
 
 
 class AccuracyMap(NamedTuple):
@@ -95,49 +95,47 @@ def accuracy_map(actual: Machine, model: Machine, n: int = 7, closure: str = "ri
     solver = closure_solver(actual, closure)
     data = solver.data  # the solver's own pin.Data
     targets, errors = grid[inside], []
-    correction = _Correction(model)
+    eq3 = model.pss.inverse_kinematics(targets, check_limits=False)  # every target at once
+    correction = _Correction()
     closed_form = closure == "rigid" and model.geometry.satisfies_paper_assumptions
-    for target in targets:
+    for target, pss_rho in zip(targets, eq3):
         if closed_form:  # eq. (3) is the full model's inverse kinematics there (to 1e-17 m): Newton would take no step
-            rho = check_reachable(model, target)
+            rho = pss_rho
         else:  # no nominal controller's closure beside the commands: it is not mapped
-            rho = commands(model, target, closure=closure, initial=correction.guess(target)).rho
-            correction.add(target, rho)
+            rho = commands(model, target, closure=closure, initial=pss_rho + correction.guess(target)).rho
+            correction.add(target, rho - pss_rho)
         result = solver.solve(rho, allow_out_of_range=True)
         errors.append(tcp_position(solver.omodel, data, result.q) - target)
     return AccuracyMap(np.unique(grid[:, 0]), targets, np.array(errors).reshape(-1, 3), grid[~inside])
 
 
 class _Correction:
-    """Newton's warm start over a map: the PSS inverse kinematics plus an affine fit of what
-    the full model added to it at the targets done so far.
+    """Newton's warm start over a map: what the full model adds to eq. (3), the PSS inverse
+    kinematics, fitted (affine in the target) over the targets done so far.
 
     Beyond the paper's assumptions (actuator tilts) the full model's commands differ from the
     PSS model's by about 1e-4 m, smoothly over the workspace; an affine fit of that
     difference predicts it to about 1e-5 m, and Newton then needs one step fewer to reach
     :data:`~orthoglide_pin.study.compensation.TCP_TOLERANCE` (a six-parameter model adds
-    nothing: its guess is the PSS one). Newton's stopping test is the same from any start.
+    nothing). Newton's stopping test is the same from any start.
     """
 
-    def __init__(self, machine: Machine) -> None:
-        self._pss = machine.pss
+    def __init__(self) -> None:
         self._features: list[list[float]] = []
         self._offsets: list[np.ndarray] = []
-        self._coefficients: np.ndarray | None = None
+        self._coefficients = np.zeros((4, 3))
 
-    def guess(self, target: np.ndarray) -> np.ndarray | None:
-        """The first Newton iterate for ``target`` [m], or None (the PSS one) before the first target."""
-        if self._coefficients is None:
-            return None
-        return self._pss.inverse_kinematics(target, check_limits=False) + np.array([1.0, *target]) @ self._coefficients
+    def guess(self, target: np.ndarray) -> np.ndarray:
+        """The predicted full-model commands minus eq. (3) at ``target`` [m] (zero before the first target)."""
+        return np.array([1.0, *target]) @ self._coefficients
 
-    def add(self, target: np.ndarray, rho: np.ndarray) -> None:
-        """Record the full model's commands ``rho`` [m] for ``target`` and refit.
+    def add(self, target: np.ndarray, offset: np.ndarray) -> None:
+        """Record the full model's commands minus eq. (3), ``offset`` [m], at ``target`` and refit.
 
         Until four targets span the space the fit is the minimum-norm one: exact along the
         line or plane of the targets so far (where the grid's next target mostly is), flat
         across it.
         """
         self._features.append([1.0, *target])
-        self._offsets.append(rho - self._pss.inverse_kinematics(target, check_limits=False))
+        self._offsets.append(offset)
         self._coefficients = np.linalg.lstsq(np.array(self._features), np.array(self._offsets), rcond=None)[0]

@@ -181,14 +181,27 @@ def workspace_grid(machine: Machine, n: int) -> np.ndarray:
 
 def reachable(machine: Machine, targets: np.ndarray) -> np.ndarray:
     """Mask of the targets the machine's PSS inverse kinematics reaches within its limits."""
-    out = np.zeros(len(targets), dtype=bool)
-    for k, target in enumerate(targets):
-        try:
-            check_reachable(machine, target)
-            out[k] = True
-        except WorkspaceError:
-            pass
-    return out
+    try:  # eq. (3) of every target at once (bit for bit the one-target values)
+        commands = machine.pss.inverse_kinematics(np.reshape(targets, (-1, 3)), check_limits=False)
+    except UnreachableError:  # a leg cannot reach some target: one at a time
+        return np.array([_reaches(machine, target) for target in targets], dtype=bool)
+    return np.array([_within_limits(machine, rho) for rho in commands], dtype=bool)
+
+
+def _reaches(machine: Machine, target: np.ndarray) -> bool:
+    try:
+        check_reachable(machine, target)
+    except WorkspaceError:
+        return False
+    return True
+
+
+def _within_limits(machine: Machine, rho: np.ndarray) -> bool:
+    try:
+        machine.pss.check_actuators(rho)
+    except ActuatorRangeError:
+        return False
+    return True
 
 
 def _limits_text(machine: Machine, rho_m) -> str:
