@@ -47,7 +47,8 @@ class IdentificationResult(NamedTuple):
         residuals_before: Readings minus the start geometry's prediction [m].
         residuals_after: Readings minus the identified geometry's prediction [m].
         geometry: The start geometry with the identified parameters.
-        iterations: Function evaluations (nonlinear) or 1 (linear).
+        iterations: The model's residual evaluations (nonlinear; Gauss-Newton: from its first iterate on,
+            the start's prediction aside) or 1 (linear).
         jacobian: d(observations)/d(parameters) at the estimate (nonlinear) or at the
             start (linear), SI (observations x k): what the estimate's covariance needs.
     """

@@ -17,8 +17,11 @@ def _label(key) -> str:
 
 def section(context: ReportContext, settings: ReportSettings) -> Section:
     """Accuracy maps of the simulated example: nominal, six-parameter and extended calibration."""
-    # The report's scratch machine plays the true machine; one more machine the controller models.
-    machines = {"actual": context.scratch_machine, "model": Machine(context.geometry)}
+    # The report's scratch machine is moved through the controller models and the fits'
+    # geometries: it already holds a sensitivity model, and the nominal start of the paper
+    # identification's fits (prediction and Jacobian), which these fits start from too. One
+    # more machine plays the true machine (closures only).
+    machines = {"actual": Machine(context.geometry), "model": context.scratch_machine}
     study = run_example(context.geometry, (0.0, context.sigma_mm), settings.seed, settings.accuracy_grid, **machines)
     figure = "calibration_accuracy.png"
     shown = {_label(k): m for k, m in study.maps.items() if k == "nominal" or k[0] == context.sigma_mm}
