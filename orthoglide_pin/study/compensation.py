@@ -20,11 +20,12 @@ eq. 3), which is what the machine receives before calibration.
 from __future__ import annotations
 
 import math
+import weakref
 from typing import NamedTuple
 
 import numpy as np
 
-from ..closedchain.implicit import frame_sensitivity, motor_directions
+from ..closedchain.implicit import frame_sensitivity, free_joints, motor_directions
 from ..errors import ActuatorRangeError, OrthoglideError, UnreachableError
 from ..machine.machine import Machine
 from ..machine.postures import tcp_position
@@ -156,7 +157,21 @@ def commands(
 
 def _rigid_tcp_jacobian(solver, q: np.ndarray) -> np.ndarray:
     """d(TCP)/d(rho) of the rigid closure at ``q`` (implicit function theorem through the loops) [m/m]."""
-    return frame_sensitivity(solver, q, ["tcp"], motor_directions(solver))[0, :3]
+    directions, free = _motors(solver)
+    return frame_sensitivity(solver, q, ["tcp"], directions, free)[0, :3]
+
+
+#: Per closure solver: its motor directions and the passive joints that follow them. They
+#: are the chain's structure, not its geometry: found once, not at every Newton step.
+_MOTORS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def _motors(solver) -> tuple[np.ndarray, np.ndarray]:
+    found = _MOTORS.get(solver)
+    if found is None:
+        directions = motor_directions(solver)
+        found = _MOTORS[solver] = (directions, free_joints(solver, directions))
+    return found
 
 
 def _elastic_tcp_jacobian(solver, q: np.ndarray) -> np.ndarray:
