@@ -67,17 +67,23 @@ def _slice_map(geometry: Geometry, g: Geometry, xs: np.ndarray, z: float, machin
 def _row_commands(nominal: PSSModel, xs: np.ndarray, y: float, z: float) -> tuple[list[int], np.ndarray]:
     """The grid columns of the TCPs ``(x, y, z)`` [m] within the actuator limits, and their commands [m]."""
     points = np.column_stack([xs, np.full(len(xs), y), np.full(len(xs), z)])
-    try:  # most rows lie inside the limits: the whole row at once
-        return list(range(len(xs))), nominal.inverse_kinematics(points)
-    except OrthoglideError:
-        pass
+    try:  # the whole row at once; then the limits point by point
+        candidates = list(enumerate(nominal.inverse_kinematics(points, check_limits=False)))
+    except OrthoglideError:  # a point out of reach of a leg: each point alone
+        candidates = []
+        for j, point in enumerate(points):
+            try:
+                candidates.append((j, nominal.inverse_kinematics(point, check_limits=False)))
+            except OrthoglideError:
+                continue
     columns, rhos = [], []
-    for j, point in enumerate(points):
+    for j, rho in candidates:
         try:
-            rhos.append(nominal.inverse_kinematics(point))
+            nominal.check_actuators(rho)
         except OrthoglideError:
             continue
         columns.append(j)
+        rhos.append(rho)
     return columns, np.array(rhos).reshape(-1, 3)
 
 
