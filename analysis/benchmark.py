@@ -333,7 +333,7 @@ def time_monte_carlo(trials: int, seed: int, sigma_mm: float = 0.01) -> dict:
 def time_full_model_fits() -> dict:
     """CPU time of the full model's nonlinear fits of the report's paper identification
     (experiments 2 and 3, sets all, rho, L, from the nominal geometry, on one machine each):
-    Gauss-Newton (the default) and scipy's least_squares, one after the other."""
+    scipy's least_squares (the default) and the Gauss-Newton of ``method="gauss-newton"``, one after the other."""
     from orthoglide_pin.study.paper_data import experiment_readings
 
     cases = [(experiment_readings(e) * 1e-3, spec) for e in (2, 3) for spec in ("all", "rho", "L")]
@@ -563,11 +563,11 @@ def run(
             "note": f"estimates differ by {mc['max_difference_mm']:.1e} mm (scipy's stopping test)",
         },
         {
-            "what": f"full-model fits of the paper's data ({fits['fits']}, the report's), Gauss-Newton, CPU",
+            "what": f"full-model fits of the paper's data ({fits['fits']}, the report's), method=\"gauss-newton\", CPU",
             "value": fits["gn_s"],
             "unit": "s",
-            "note": f"{fits['lm_s'] / fits['gn_s']:.1f}x faster than scipy least_squares ({fits['lm_s']:.2f} s); estimates differ by "
-            f"{fits['max_difference_mm']:.1e} mm (scipy's stopping test)",
+            "note": f"{fits['lm_s'] / fits['gn_s']:.1f}x faster than scipy least_squares, the default ({fits['lm_s']:.2f} s); "
+            f"estimates differ by {fits['max_difference_mm']:.1e} mm (scipy's stopping test)",
         },
     ]
     if report != "none":

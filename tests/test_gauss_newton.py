@@ -41,7 +41,7 @@ def estimates(result) -> np.ndarray:
 
 
 def check_against_scipy(readings, names, start, machine):
-    new = identify_nonlinear(readings, names, start=start, tolerance=1e-12, machine=machine)
+    new = identify_nonlinear(readings, names, start=start, tolerance=1e-12, machine=machine, method="gauss-newton")
     old = identify_nonlinear(readings, names, start=start, tolerance=1e-15, machine=machine, method="lm")
     assert exact_step(readings, names, new.geometry) < 1e-12
     # scipy's answer is off the optimum by about the step at it (see the module docstring)
@@ -84,7 +84,7 @@ def test_fits_from_another_start_on_the_same_machine_start_there(machine):
     nominal = PROTOTYPE.nominal()
     other = nominal.with_parameter("axis_tilt_x_a", 1e-3)
     for start in (nominal, other, nominal):
-        result = identify_nonlinear(readings, "all", start=start, tolerance=1e-12, machine=machine)
+        result = identify_nonlinear(readings, "all", start=start, tolerance=1e-12, machine=machine, method="gauss-newton")
         np.testing.assert_allclose(result.residuals_before, readings - full_model_readings(start).readings, rtol=0, atol=1e-15)
         assert exact_step(readings, "all", result.geometry) < 1e-12
 

@@ -137,10 +137,11 @@ def test_nonlinear_fit_uses_the_exact_jacobian(monkeypatch, model, readings_targ
 
 def test_full_fit_within_the_assumptions_is_the_pss_fit_checked_by_the_full_model(monkeypatch):
     """Six parameters from a start within the paper's assumptions: the PSS fit, then the full
-    model's readings at its estimate (one evaluation beside the start's), which leave no step."""
+    model's readings at its estimate (one evaluation beside the start's), which leave no step
+    (the Gauss-Newton; scipy's least_squares, the default, checks x0 with more evaluations)."""
     calls = count_calls(monkeypatch, {key: (MeasurementModel, key) for key in ("readings", "jacobian")})
     truth = random_six_parameters(np.random.default_rng(2), 0.002)
-    result = identify_nonlinear(full_model_readings(truth).readings, "all")
+    result = identify_nonlinear(full_model_readings(truth).readings, "all", method="gauss-newton")
     np.testing.assert_allclose(list(result.parameters.values()), [*truth.drho, *truth.dL], rtol=0, atol=1e-12)
     assert calls == {"readings": 2, "jacobian": 1} and result.iterations == 1
     np.testing.assert_allclose(result.jacobian, ReadingSensitivity(result.geometry).jacobian(SIX_PARAMETERS), rtol=0, atol=1e-14)
@@ -219,4 +220,4 @@ def test_identification_errors_say_what_is_wrong(monkeypatch):
     # Gauss-Newton's cap: a residual that does not depend on the parameters never converges
     monkeypatch.setattr(identification, "pss_readings", lambda g, design: np.random.default_rng(0).normal(0.0, 1e-3, 12))
     with pytest.raises(OrthoglideError, match=r"nonlinear identification failed: .*(did not converge|lowers the cost)"):
-        identify_nonlinear(readings, "all", model="pss")
+        identify_nonlinear(readings, "all", model="pss", method="gauss-newton")

@@ -3,9 +3,11 @@
 * :func:`identify_linear`: the pseudoinverse of a reading Jacobian (eq. 11 or the full
   model's), valid for small deviations from the geometry it was computed at;
 * :func:`identify_nonlinear`: a least-squares fit of the full model's (or the PSS model's)
-  readings to the measured ones, with the exact Jacobian: Gauss-Newton
-  (:mod:`~orthoglide_pin.study.gauss_newton`, the default) or scipy's ``least_squares``
-  (MINPACK's Levenberg-Marquardt, the reference it is tested against).
+  readings to the measured ones, with the exact Jacobian: scipy's ``least_squares``
+  (MINPACK's Levenberg-Marquardt, the default) or a Gauss-Newton that evaluates fewer
+  Jacobians (:mod:`~orthoglide_pin.study.gauss_newton`, ``method="gauss-newton"``); both
+  start from the PSS model's fit where that is the full model's (six parameters within
+  the paper's assumptions).
 
 A parameter set the readings cannot identify raises :class:`IdentifiabilityError`
 naming the unidentifiable combination, instead of returning a number.
@@ -248,7 +250,7 @@ def identify_nonlinear(
     measurement: MeasurementModel | None = None,
     machine: Machine | None = None,
     closure: str = "rigid",
-    method: str = "gauss-newton",
+    method: str = "lm",
 ) -> IdentificationResult:
     """Fit the full (or PSS) model's readings to ``readings``: nonlinear least squares, exact Jacobian.
 
@@ -271,10 +273,11 @@ def identify_nonlinear(
             loops cannot close; a gauge force is not modelled) or ``"elastic"`` (the
             elastostatic equilibria, :mod:`~orthoglide_pin.study.elastic_sensitivity`, with the
             measurement's gauge force as loads).
-        method: ``"gauss-newton"`` (:func:`~orthoglide_pin.study.gauss_newton.gauss_newton`:
-            few Jacobians, ends on a step at the estimate below the tolerance) or ``"lm"``
-            (scipy's ``least_squares``, MINPACK; its relative-cost stopping test leaves up to
-            2e-10 m in the paper's fits at ``tolerance=1e-12``).
+        method: ``"lm"`` (scipy's ``least_squares``, MINPACK, the default; its relative-cost
+            stopping test leaves up to 3e-9 m in the paper's fits, far below a printed digit)
+            or ``"gauss-newton"`` (:func:`~orthoglide_pin.study.gauss_newton.gauss_newton`:
+            fewer Jacobians, ends on a step at the estimate below the tolerance; the tests'
+            second formulation of the same fit).
 
     Raises:
         MeasurementModelError: the PSS model asked to fit bar-surface gauges, or the
@@ -301,8 +304,8 @@ def identify_nonlinear(
         return S @ fit.derivative(_with_parameters(start, names, theta), names)
 
     try:
+        warm = _pss_warm_start(readings, names, start, model, closure, tolerance, combine, measurement)
         if method == "gauss-newton":
-            warm = _pss_warm_start(readings, names, start, model, closure, tolerance, combine, measurement)
             if warm is None:
                 x0, r0, J = np.zeros(len(names)), -before, J0
             else:
@@ -310,7 +313,8 @@ def identify_nonlinear(
                 r0 = residual(x0)
             x, after, jacobian, evaluations = _gauss_newton(residual, jac, x0, r0, J, tolerance)
         else:
-            x, after, jacobian, evaluations = _least_squares(residual, jac, len(names), tolerance)
+            x0 = np.zeros(len(names)) if warm is None else warm[0]
+            x, after, jacobian, evaluations = _least_squares(residual, jac, x0, tolerance)
     except _OFF_MODEL as exc:
         raise IdentificationError(
             f"the fit left the machines the model can describe ({exc}): the readings are far from what the start "
@@ -332,9 +336,9 @@ def _pss_warm_start(readings, names, start, model, closure, tolerance, combine, 
     (eqs. 2-5), and so are their Jacobians: to 1e-17 m and 1e-15 m/m
     (``tests/test_gauss_newton.py``, the report's model validation). The PSS fit (the
     stacked Gauss-Newton of :mod:`~orthoglide_pin.study.batch_identification`, closed form)
-    then leaves the full model a step of rounding size. The full model's readings still
-    decide: the fit ends on the step they give (:func:`~orthoglide_pin.study.gauss_newton.gauss_newton`),
-    and any larger step is taken with the full model's own Jacobian.
+    then leaves the full model a step of rounding size. The full model's readings and
+    Jacobian still decide where the fit ends (scipy evaluates both at its start; the
+    Gauss-Newton ends on the full model's step).
     """
     pss = model == "full" and closure == "rigid" and measurement.gauge_model == "midline"
     if not (pss and start.satisfies_paper_assumptions and all(n in SIX_PARAMETERS for n in names)):
@@ -357,9 +361,9 @@ def _gauss_newton(residual, jac, x0: np.ndarray, r0: np.ndarray, J0: np.ndarray,
     return result.x, result.residual, result.jacobian, result.evaluations
 
 
-def _least_squares(residual, jac, count: int, tolerance: float):
-    """Scipy's MINPACK Levenberg-Marquardt from the start: ``(x, residual, Jacobian at x, evaluations)``."""
-    fit = scipy.optimize.least_squares(residual, np.zeros(count), jac=jac, method="lm", xtol=tolerance, ftol=tolerance, gtol=tolerance)
+def _least_squares(residual, jac, x0: np.ndarray, tolerance: float):
+    """Scipy's MINPACK Levenberg-Marquardt from ``x0``: ``(x, residual, Jacobian at x, evaluations)``."""
+    fit = scipy.optimize.least_squares(residual, x0, jac=jac, method="lm", xtol=tolerance, ftol=tolerance, gtol=tolerance)
     if not fit.success:
         raise OrthoglideError(f"nonlinear identification failed: {fit.message}")
     return fit.x, fit.fun, jac(fit.x), int(fit.nfev)
