@@ -1,4 +1,5 @@
 import json
+import re
 from pathlib import Path
 
 import pytest
@@ -35,6 +36,9 @@ def test_quick_report_writes_every_file(tmp_path, capsys, monkeypatch):
 
     monkeypatch.setattr(plots_module, "save", keep)
     assert main(["report", "--out", str(out), "--quick"]) == 0
+    # what the user waited, imports included, in seconds
+    printed = capsys.readouterr()
+    assert re.search(r"and the plots \(\d+\.\d s from the command's start\)\n", printed.out)
     assert FILES <= {p.name for p in out.iterdir()}
     assert {name for name in FILES if name.endswith(".png")} <= set(figures)
     assert {name: unnamed_axes(fig) for name, fig in figures.items()} == {name: [] for name in figures}
@@ -56,8 +60,7 @@ def test_quick_report_writes_every_file(tmp_path, capsys, monkeypatch):
     ):
         assert section in md
     assert "<table>" in (out / "report.html").read_text()
-    err = capsys.readouterr().err
-    assert "[1/" in err  # progress on stderr
+    assert "[1/" in printed.err  # progress on stderr
     # nothing left beside the report
     assert [p.name for p in tmp_path.iterdir()] == ["rep"]
 

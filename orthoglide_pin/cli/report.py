@@ -34,5 +34,13 @@ def run(args: argparse.Namespace) -> int:
         settings=settings,
         geometry_source=args.geometry or "built-in prototype",
     )
-    print(f"wrote {out}/report.md, report.html, report.json and the plots")
+    print(f"wrote {out}/report.md, report.html, report.json and the plots{_since_start()}")
     return 0
+
+
+def _since_start() -> str:
+    # The report's own total starts after its imports (about a second); this is what the user waited.
+    from ..elapsed import since_process_start
+
+    seconds = since_process_start()
+    return "" if seconds is None else f" ({seconds:.1f} s from the command's start)"
