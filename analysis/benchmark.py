@@ -26,8 +26,9 @@ measured in the same process. Nothing here is asserted by a test.
   (``ElastostaticModel.set_geometry`` against a fresh ``ElastostaticModel``);
 * the report's Monte Carlo: 1000 noisy experiments identified by one stacked
   Gauss-Newton, against one scipy ``least_squares`` per trial on the same trials;
-* ``orthoglide report`` (default settings): total time, each section's time, and the
-  number of Pinocchio model builds (``pin.buildModelFromXML`` calls, and VJM models
+* ``orthoglide report`` (default settings): as a command in a new process, from its start
+  to its exit (imports included, with bytecode); and ``write_report`` in this process: its
+  total time, each section's time, and the number of Pinocchio model builds (``pin.buildModelFromXML`` calls, and VJM models
   built in code by ``build_vjm``) and visual-geometry builds during it.
 
 Usage: ``python -m analysis.benchmark [--geometries N] [--trials N] [--report default|quick|none] [--json]``
@@ -42,6 +43,7 @@ import json
 import os
 import platform
 import re
+import resource
 import subprocess
 import sys
 import tempfile
@@ -381,6 +383,27 @@ def time_report(settings: ReportSettings, folder: Path | None = None) -> dict:
     }
 
 
+def time_report_command(quick: bool, folder: Path | None = None) -> dict:
+    """``orthoglide report`` as a user runs it: a new process, imports included, with bytecode.
+
+    Wall and CPU seconds [s] of the whole process (``resource`` counts the child's CPU).
+    The package is compiled first into a temporary bytecode cache, as pip does at install.
+    """
+    root = Path(__file__).resolve().parents[1]
+    with tempfile.TemporaryDirectory(dir=folder) as tmp:
+        env = {**os.environ, "PYTHONPATH": str(root), "PYTHONPYCACHEPREFIX": str(Path(tmp) / "pycache")}
+        env.pop("PYTHONDONTWRITEBYTECODE", None)
+        subprocess.run([sys.executable, "-m", "compileall", "-q", str(root / "orthoglide_pin")], env=env, check=True)
+        command = [sys.executable, "-m", "orthoglide_pin", "report", "--out", str(Path(tmp) / "report")] + (["--quick"] if quick else [])
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
+        t0 = time.perf_counter()
+        subprocess.run(command, env=env, check=True, capture_output=True)
+        wall = time.perf_counter() - t0
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return {"wall_s": wall, "cpu_s": cpu}
+
+
 @contextlib.contextmanager
 def _machines_studied():
     """The distinct machines a run's models are made to describe, by kind of model.
@@ -573,10 +596,17 @@ def run(
     if report != "none":
         settings = QUICK if report == "quick" else ReportSettings()
         rep = time_report(settings, report_folder)
+        command = time_report_command(report == "quick", report_folder)
         slowest = sorted(rep["sections"], key=lambda s: -s["seconds"])[:3]
         rows += [
             {
-                "what": f"orthoglide report ({report} settings), total",
+                "what": f"orthoglide report ({report} settings) as a command, from its start to its exit",
+                "value": command["wall_s"],
+                "unit": "s",
+                "note": f"{command['cpu_s']:.2f} s CPU; a new process, imports included (with bytecode)",
+            },
+            {
+                "what": f"orthoglide report ({report} settings), write_report in this process",
                 "value": rep["total_s"],
                 "unit": "s",
                 "note": "slowest sections: " + ", ".join(f"{s['name']} {s['seconds']:.2f} s" for s in slowest),
