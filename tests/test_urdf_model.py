@@ -7,7 +7,7 @@ import yaml
 
 from orthoglide_pin import PROTOTYPE, OrthoglideModel
 from orthoglide_pin.errors import OrthoglideError
-from orthoglide_pin.machine.urdf import actuated_joints, closures, generate_sidecar, generate_urdf
+from orthoglide_pin.machine.urdf import actuated_joints, closures, generate_sidecar, generate_urdf, sidecar_data
 
 REPO_URDF = Path(__file__).resolve().parent.parent / "urdf"
 
@@ -67,6 +67,18 @@ def test_sidecar_follows_the_extended_urdf_convention():
     assert set(sidecar) == {"closed_loop", "type", "name_mot"}
     assert all(len(pair) == 2 for pair in sidecar["closed_loop"])
     assert sidecar["type"] == ["3d", "3d", "3d", "6d", "6d"]
+
+
+def test_the_sidecar_mapping_the_models_use_is_what_yaml_reads_from_the_file():
+    # The models are built from sidecar_data() without YAML; the file must say the same.
+    assert sidecar_data() == yaml.safe_load(generate_sidecar())
+    assert sidecar_data() == yaml.safe_load((REPO_URDF / "orthoglide.yaml").read_text())
+    committed = OrthoglideModel.from_files(REPO_URDF / "orthoglide.urdf", REPO_URDF / "orthoglide.yaml")
+    built = OrthoglideModel.from_geometry(PROTOTYPE)
+    assert [type(c).__name__ for c in built.constraints] == [type(c).__name__ for c in committed.constraints]
+    for a, b in zip(built.constraints, committed.constraints):
+        assert (a.joint1_id, a.joint2_id) == (b.joint1_id, b.joint2_id)
+        assert a.joint1_placement.isApprox(b.joint1_placement, 1e-12) and a.joint2_placement.isApprox(b.joint2_placement, 1e-12)
 
 
 def test_bad_sidecar_is_refused():

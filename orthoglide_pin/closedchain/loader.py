@@ -17,15 +17,12 @@ looked up in ``package_dirs``. The root is fixed, or a free flyer on request.
 
 from __future__ import annotations
 
-import difflib
-import xml.etree.ElementTree as ET
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
-import yaml
 
 from ..errors import ModelFileError
 
@@ -117,6 +114,8 @@ class ClosedChain:
 
 def read_sidecar(path: str | Path) -> dict:
     """The sidecar YAML as a mapping; a clear error if it cannot be read or parsed."""
+    import yaml  # only for a file: a generated sidecar is handed over as a mapping
+
     try:
         data = yaml.safe_load(Path(path).read_text())
     except OSError as exc:
@@ -354,6 +353,8 @@ def _geometry_model(model: pin.Model, urdf_text: str, kind: pin.GeometryType, pa
 
 
 def _link_of_mesh(urdf_text: str, filename: str) -> str:
+    import xml.etree.ElementTree as ET  # only for this error message; Pinocchio parses the URDF
+
     root = ET.fromstring(urdf_text)
     for link in root.iter("link"):
         for mesh in link.iter("mesh"):
@@ -370,6 +371,8 @@ def _frame_id(model: pin.Model, name: str, where: str) -> int:
 
 def _with_suggestions(names: Sequence[str], known: Sequence[str]) -> str:
     """``'a' (did you mean 'b'?), 'c'``: each missing name with the closest known one."""
+    import difflib  # only on the way to an error
+
     parts = []
     for name in names:
         close = difflib.get_close_matches(name, known, n=1, cutoff=0.8)

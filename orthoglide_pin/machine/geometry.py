@@ -17,16 +17,12 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import re
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from ..errors import GeometryError
 from ..files import read_user_text
-from ..numbers import PLAIN_NUMBER
 from .stiffness import DEFAULT_STIFFNESS, StiffnessModel, stiffness_from_dict, stiffness_to_dict
 
 LEGS = ("x", "y", "z")
@@ -303,75 +299,23 @@ def load_geometry(path: str | Path) -> Geometry:
     ``revolute_tilt_deg: [[x, a] x3]``, and a ``stiffness`` section
     (:func:`orthoglide_pin.machine.stiffness.stiffness_from_dict`). Unknown keys are an error.
     """
+    from ..strict_yaml import YAMLError, strict_load, yaml_problem  # PyYAML only where a file is read
+
     path = Path(path)
     text = read_user_text(path, GeometryError, "geometry file ")
     try:
-        data = yaml.load(text, Loader=StrictLoader)  # noqa: S506 - a SafeLoader subclass
-    except yaml.YAMLError as exc:
-        raise GeometryError(f"{path}: {_yaml_problem(exc)}") from None
+        data = strict_load(text)
+    except YAMLError as exc:
+        raise GeometryError(f"{path}: {yaml_problem(exc)}") from None
     except RecursionError:
         raise GeometryError(f"{path}: not valid YAML (nested too deeply)") from None
     return geometry_from_dict({} if data is None else data, source=str(path))
 
 
-# ---- a YAML loader without YAML 1.1's surprises ----------------------------
-_SPECIAL_FLOATS = (".inf", "+.inf", "-.inf", ".nan")
-
-
-class StrictLoader(yaml.SafeLoader):
-    """PyYAML's safe loader with duplicate keys refused and numbers read as written.
-
-    YAML 1.1 (PyYAML) lets the last of two equal keys win silently, reads ``5e-2`` as a
-    string, ``1_0`` as 10, ``010`` as 8 and ``1:30`` as 90. Here a duplicate key is an
-    error, ``5e-2`` is a number, and a number must be plain decimal (``010`` is 10).
-    """
-
-
-def _mapping_without_duplicates(loader: StrictLoader, node: yaml.MappingNode, deep: bool = False) -> dict:
-    loader.flatten_mapping(node)
-    seen: dict = {}
-    for key_node, _ in node.value:
-        key = loader.construct_object(key_node, deep=deep)
-        try:
-            first = seen.setdefault(key, key_node.start_mark.line + 1)
-        except TypeError:  # an unhashable key: the base class says so
-            break
-        if first != key_node.start_mark.line + 1:
-            raise yaml.constructor.ConstructorError(
-                None, None, f"key {key!r} appears twice (lines {first} and {key_node.start_mark.line + 1})", key_node.start_mark
-            )
-    return loader.construct_mapping(node, deep=deep)
-
-
-def _plain_number(loader: StrictLoader, node: yaml.ScalarNode) -> float | int:
-    text = str(loader.construct_scalar(node)).strip()
-    if text.lower() in _SPECIAL_FLOATS:
-        return loader.construct_yaml_float(node)
-    if not PLAIN_NUMBER.fullmatch(text):
-        raise yaml.constructor.ConstructorError(
-            None, None, f"{text!r} is not a plain decimal number (write e.g. 310.25, -5 or 5e-2)", node.start_mark
-        )
-    return int(text) if text.lstrip("+-").isdigit() else float(text)
-
-
-StrictLoader.add_constructor("tag:yaml.org,2002:map", _mapping_without_duplicates)
-StrictLoader.add_constructor("tag:yaml.org,2002:int", _plain_number)
-StrictLoader.add_constructor("tag:yaml.org,2002:float", _plain_number)
-StrictLoader.add_implicit_resolver(  # 5e-2, 5.0e2: numbers YAML 1.1 would read as strings
-    "tag:yaml.org,2002:float", re.compile(r"^[-+]?(?:\d+\.?\d*|\.\d+)[eE][-+]?\d+$"), list("-+0123456789.")
-)
-
-
-def _yaml_problem(exc: yaml.YAMLError) -> str:
-    """One line: where (line, column) and what."""
-    mark = getattr(exc, "problem_mark", None)
-    problem = getattr(exc, "problem", None) or str(exc)
-    where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark is not None else ""
-    return f"not valid YAML: {where}{problem}"
-
-
 def dump_geometry(geometry: Geometry) -> str:
     """The geometry as YAML text (mm, deg)."""
+    import yaml
+
     return yaml.safe_dump(geometry_to_dict(geometry), sort_keys=False, default_flow_style=None)
 
 

@@ -32,7 +32,6 @@ from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
-import yaml
 
 from ..files import OutputError, check_file_target, write_text_atomically
 from .geometry import LEGS, PARAMETERS, PROTOTYPE, Geometry
@@ -410,13 +409,23 @@ def virtual_joint_coefficients(name: str) -> list[tuple[str, float]]:
     return [(v + joint, coefficient) for joint, coefficient in table[(field, comp)]]
 
 
-def generate_sidecar() -> str:
-    """Extended-URDF sidecar YAML: the loop cuts and the actuated joints."""
-    data = {
+def sidecar_data() -> dict:
+    """The Extended-URDF sidecar as a mapping: exactly what YAML reads back from :func:`generate_sidecar`.
+
+    The models are built from this mapping, not from the text: the built-in machine needs no YAML.
+    """
+    return {
         "closed_loop": [[c.frame1, c.frame2] for c in closures()],
         "type": [c.kind for c in closures()],
         "name_mot": actuated_joints(),
     }
+
+
+def generate_sidecar() -> str:
+    """Extended-URDF sidecar YAML: the loop cuts and the actuated joints (:func:`sidecar_data`)."""
+    import yaml  # only to write the file
+
+    data = sidecar_data()
     header = (
         "# Loop closures of orthoglide.urdf (Extended-URDF convention):\n"
         "# closed_loop lists frame pairs to close, type gives 3d (points coincide)\n"
