@@ -28,7 +28,6 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
-import yaml
 
 from ..errors import GeometryError, OrthoglideError
 from .closure import ClosureSolver
@@ -39,7 +38,7 @@ from .placements import tree_placements
 from .postures import POSTURES, PostureSolution, solve_postures
 from .pss import PSSModel
 from .stiffness_parameters import STIFFNESS_PARAMETERS, is_stiffness_parameter, stiffness_parameter, with_stiffness_parameters
-from .urdf import actuated_joints, generate_sidecar, generate_urdf, physical_links
+from .urdf import actuated_joints, generate_urdf, physical_links, sidecar_data
 
 if TYPE_CHECKING:
     from .elastostatics import ElastostaticModel
@@ -62,7 +61,7 @@ class Machine:
         if not isinstance(geometry, Geometry):
             raise GeometryError(f"a Machine is built from a Geometry, got {type(geometry).__name__}")
         urdf_text = generate_urdf(geometry)
-        self.omodel = OrthoglideModel._load(urdf_text, yaml.safe_load(generate_sidecar()), geometry, visuals=False)
+        self.omodel = OrthoglideModel._load(urdf_text, sidecar_data(), geometry, visuals=False)
         self.model = self.omodel.model
         self.solver = ClosureSolver(self.omodel)
         self._link_inertias = _link_inertias(urdf_text)

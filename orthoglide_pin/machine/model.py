@@ -16,12 +16,11 @@ from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
-import yaml
 
 from ..closedchain.loader import ClosedChain, build_constraint, closed_chain_from_model, parse_sidecar
 from ..errors import OrthoglideError
 from .geometry import LEGS, PROTOTYPE, Geometry
-from .urdf import generate_sidecar, generate_urdf
+from .urdf import generate_urdf, sidecar_data
 
 
 @dataclass
@@ -64,11 +63,13 @@ class OrthoglideModel:
             free_flyer: Put the base on a free-flyer root joint (``q[:7]``: position and
                 quaternion of the base), which the closure keeps where it is given.
         """
-        return cls._load(generate_urdf(geometry), yaml.safe_load(generate_sidecar()), geometry, visuals, free_flyer)
+        return cls._load(generate_urdf(geometry), sidecar_data(), geometry, visuals, free_flyer)
 
     @classmethod
     def from_files(cls, urdf_path: str | Path, sidecar_path: str | Path) -> OrthoglideModel:
         """Load a URDF and its Extended-URDF sidecar YAML."""
+        import yaml  # only for a file (the built-in model takes sidecar_data())
+
         urdf_text = Path(urdf_path).read_text()
         sidecar = yaml.safe_load(Path(sidecar_path).read_text())
         return cls._load(urdf_text, sidecar, None)
