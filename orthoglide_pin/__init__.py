@@ -13,7 +13,6 @@ The main objects:
 from __future__ import annotations
 
 import importlib
-from typing import TYPE_CHECKING
 
 from .errors import (
     ActuatorRangeError,
@@ -23,6 +22,7 @@ from .errors import (
     UnreachableError,
 )
 
+TYPE_CHECKING = False  # as typing.TYPE_CHECKING (type checkers take it as True), without importing typing for --help
 if TYPE_CHECKING:
     from .machine.closure import ClosureResult, ClosureSolver
     from .machine.geometry import PROTOTYPE, Geometry, dump_geometry, load_geometry

@@ -21,13 +21,9 @@ from __future__ import annotations
 
 import contextlib
 import errno
-import json
 import os
-import secrets
-import shutil
 import stat
 import sys
-import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -141,6 +137,8 @@ def write_text_atomically(path: str | Path, text: str, force: bool = False) -> P
 
 def write_bytes_atomically(path: str | Path, content: bytes, force: bool = False) -> Path:
     """Write ``content`` to ``path`` like :func:`write_text_atomically`."""
+    import tempfile  # here, not at the top: reading a user's file (every command) needs none of it
+
     path = check_file_target(path, force)
     parent = _parent(path)
     tmp = None
@@ -227,6 +225,8 @@ def new_folder(out: str | Path, force: bool = False, kind: str = "report") -> It
             package wrote (with ``force``); ``out`` was created or filled by someone
             else during the run; or writing failed.
     """
+    import shutil  # before anything is created: the clean-up below must not wait on an import
+
     out = Path(out)
     parent = _parent(out)
     existed = _check_folder_target(out, force)
@@ -263,6 +263,8 @@ def new_folder(out: str | Path, force: bool = False, kind: str = "report") -> It
 
 def _private_folder(parent: Path, suffix: str) -> Path:
     """A new empty folder of a fresh random name (permissions from the umask, unlike mkdtemp)."""
+    import secrets  # here: it imports hashlib, random and more, which reading a file needs not
+
     for _ in range(100):
         folder = parent / f"{_TMP_PREFIX}{secrets.token_hex(6)}{suffix}"
         try:
@@ -274,6 +276,8 @@ def _private_folder(parent: Path, suffix: str) -> Path:
 
 
 def _write_marker(folder: Path, kind: str) -> None:
+    import json
+
     files = sorted(str(p.relative_to(folder)) for p in folder.rglob("*") if p.is_file() and not p.is_symlink())
     (folder / FOLDER_MARKER).write_text(json.dumps({"written_by": f"orthoglide {kind}", "files": files}, indent=1), encoding="utf-8")
 
@@ -312,6 +316,8 @@ def remove_package_folder(folder: Path) -> list[str]:
         The relative names of what was left (files this package did not write); the
         folder itself stays when that list is not empty.
     """
+    import json
+
     try:
         listed = json.loads((folder / FOLDER_MARKER).read_text(encoding="utf-8"))["files"]
     except (OSError, ValueError, KeyError, TypeError):

@@ -16,17 +16,24 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 HEAVY = ("numpy", "pinocchio", "scipy", "matplotlib", "meshcat", "markdown_it", "joblib", "tqdm")
 
+#: Modules that the built-in prototype's commands have no use for: PyYAML (the models take
+#: the sidecar as a mapping), json (only --json and errors print it), and what only writing
+#: files or failing needs.
+UNUSED = ("yaml", "json", "tempfile", "secrets", "difflib")
+
 _PROBE = """
-import contextlib, io, json, sys
+import contextlib, io, sys
 from orthoglide_pin.cli import main
 with contextlib.redirect_stdout(io.StringIO()):
     try:
         code = main(sys.argv[1:])
     except SystemExit as exc:  # --help
         code = exc.code
-heavy = sorted({m.split(".")[0] for m in sys.modules} & set(json.loads(%r)))
-ours = sorted(m for m in sys.modules if m.startswith(("orthoglide_pin.report", "orthoglide_pin.viewer")))
-print(json.dumps({"code": code, "heavy": heavy, "ours": ours}))
+modules = sorted(sys.modules)  # before the probe's own json
+import json
+heavy = sorted({m.split(".")[0] for m in modules} & set(json.loads(%r)))
+ours = sorted(m for m in modules if m.startswith(("orthoglide_pin.report", "orthoglide_pin.viewer")))
+print(json.dumps({"code": code, "heavy": heavy, "ours": ours, "modules": modules}))
 """
 
 
@@ -64,3 +71,18 @@ def test_a_command_that_draws_nothing_imports_no_plotting_viewer_or_report(argv,
     assert seen["code"] == 0
     assert set(seen["heavy"]) <= allowed, seen["heavy"]
     assert seen["ours"] == []
+
+
+@pytest.mark.parametrize(
+    ("argv", "also_unused"),
+    [
+        (("--help",), ("typing", "threading")),
+        (("postures",), ()),
+        (("postures", "--closure", "rigid"), ()),
+    ],
+)
+def test_the_built_in_prototype_starts_without_yaml_json_or_file_writing_modules(argv, also_unused):
+    seen = _imports(*argv)
+    assert seen["code"] == 0
+    top = {m.split(".")[0] for m in seen["modules"]}
+    assert top.isdisjoint(UNUSED + also_unused), sorted(top & set(UNUSED + also_unused))

@@ -68,7 +68,7 @@ def test_a_file_appearing_during_the_write_is_not_replaced(tmp_path, monkeypatch
         target.write_text("theirs")
         return real_mkstemp(*args, **kwargs)
 
-    monkeypatch.setattr(files.tempfile, "mkstemp", racing_mkstemp)
+    monkeypatch.setattr(tempfile, "mkstemp", racing_mkstemp)
     with pytest.raises(OutputError, match="appeared during the write"):
         write_text_atomically(target, "ours")
     assert target.read_text() == "theirs"
@@ -89,7 +89,7 @@ def test_a_failing_write_is_one_error_and_leaves_nothing(tmp_path, monkeypatch, 
         raise PermissionError(errno.EACCES, "Permission denied")
 
     if failing == "mkstemp":
-        monkeypatch.setattr(files.tempfile, "mkstemp", fail)
+        monkeypatch.setattr(tempfile, "mkstemp", fail)
     else:
         monkeypatch.setattr(files.os, failing, fail)
     with pytest.raises(OutputError, match=r"cannot write .*r\.csv: Permission denied"):

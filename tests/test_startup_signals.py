@@ -27,8 +27,11 @@ CHILD = """
 import sys
 
 class HoldTheCliImport:
+    held = False  # once: an import the signal broke off is tried again (the error message's json)
+
     def find_spec(self, name, path=None, target=None):
-        if name == HELD:
+        if name == HELD and not self.held:
+            self.held = True
             print("importing", name, flush=True)
             sys.stdin.readline()  # the window, held open until the signal comes
         return None
@@ -47,7 +50,8 @@ sys.exit(orthoglide_pin.entry.run())
         ("orthoglide_pin.cli", signal.SIGINT, 130, ["postures"]),
         ("orthoglide_pin.cli", signal.SIGTERM, 143, ["postures"]),
         ("orthoglide_pin.cli", signal.SIGINT, 130, ["postures", "--json"]),
-        ("json.decoder", signal.SIGINT, 130, ["postures", "--json"]),  # json half imported: the message must not need it
+        # json half imported (since json loads only to print, in the run): the JSON message still comes, in one line
+        ("json.decoder", signal.SIGINT, 130, ["postures", "--json"]),
     ],
 )
 def test_a_signal_before_main_runs_ends_in_one_line(tmp_path, held, signum, code, args):

@@ -6,7 +6,10 @@ and exit code 1; usage errors exit with 2 (:data:`EPILOG`).
 
 Each subcommand is a module of this package with ``add_parser(subparsers)`` (which sets
 ``handler``) and ``run(args)``; :data:`COMMANDS` lists them in ``--help`` order. A new
-command is a new module plus one entry there.
+command is a new module plus one entry there. Building the parser imports every
+subcommand module: at its top a module imports only what ``add_parser`` needs, and the rest
+(json included) inside ``run``, so that ``--help`` and each command start fast
+(``tests/test_fast_start.py`` lists what a command may import).
 """
 
 from __future__ import annotations
@@ -14,11 +17,9 @@ from __future__ import annotations
 import argparse
 import contextlib
 import importlib
-import json
 import os
 import signal
 import sys
-import threading
 from collections.abc import Sequence
 
 from .. import __version__
@@ -67,6 +68,8 @@ class _Parser(argparse.ArgumentParser):
 
     def error(self, message: str):
         if _Parser.json_errors:
+            import json
+
             self.exit(EXIT_USAGE, json.dumps({"error": f"{self.prog}: {message}", "usage": self.format_usage().strip()}) + "\n")
         super().error(message)
 
@@ -102,11 +105,12 @@ def _stop(signum: int, frame) -> None:
 @contextlib.contextmanager
 def _signals_stop_the_run():
     """SIGINT and SIGTERM raise in the main thread (also where SIGINT was inherited as ignored)."""
-    if threading.current_thread() is not threading.main_thread():
+    try:
+        previous = {s: signal.signal(s, _stop) for s in (signal.SIGINT, signal.SIGTERM)}
+    except ValueError:  # not the main thread (signal.signal works only there): the caller's handlers stay
         yield
         return
     _received.clear()
-    previous = {s: signal.signal(s, _stop) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
         yield
     finally:
@@ -125,6 +129,8 @@ def _one_line(exc: OrthoglideError, args: argparse.Namespace) -> str:
 
 def _error(message: str, as_json: bool) -> None:
     if as_json:
+        import json
+
         print(json.dumps({"error": message}), file=sys.stderr)
     else:
         print(f"orthoglide: error: {message}", file=sys.stderr)

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 
 from .common import add_closure
 
@@ -39,6 +38,8 @@ def run(args: argparse.Namespace) -> int:
         accuracy_slices(result, f"machine {actual_name}, controller model {model_name}", args.plot)
     report = {**result.to_json(), "actual": actual_name, "model": model_name, "closure": args.closure, "plot": args.plot}
     if args.json:
+        import json
+
         print(json.dumps(report, allow_nan=False))
         return 0
     print(f"TCP error of the machine {actual_name} commanded with the model {model_name} ({args.closure} closure)")

@@ -11,12 +11,11 @@ and of the directions the readings observe (SVD of the reading Jacobian).
 from __future__ import annotations
 
 import argparse
-import json
-from typing import TYPE_CHECKING
 
 from ..errors import OrthoglideError
 from .common import add_closure, add_geometry, geometry_from_args, mm
 
+TYPE_CHECKING = False  # as typing.TYPE_CHECKING (type checkers take it as True), without importing typing for --help
 if TYPE_CHECKING:
     import numpy as np
 
@@ -194,6 +193,8 @@ def run(args: argparse.Namespace) -> int:
         text = calibrated_geometry_text(geometry, result.geometry, result.parameters, std, provenance)
         report["geometry_written"] = str(write_calibrated_geometry(args.write_geometry, text, args.force))
     if args.json:
+        import json
+
         print(json.dumps(report, allow_nan=False))
         return 0
     _print(report, result, labels, unc)

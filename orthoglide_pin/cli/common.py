@@ -7,8 +7,8 @@ Pinocchio and the rest load inside the functions that use them.
 from __future__ import annotations
 
 import argparse
-from typing import TYPE_CHECKING
 
+TYPE_CHECKING = False  # as typing.TYPE_CHECKING (type checkers take it as True), without importing typing for --help
 if TYPE_CHECKING:
     from ..machine.geometry import Geometry
 

@@ -16,7 +16,6 @@ Three tables, each naming its closure:
 from __future__ import annotations
 
 import argparse
-import json
 
 from ..errors import OrthoglideError
 from .common import add_closure, add_geometry, geometry_from_args, wrapped
@@ -59,6 +58,8 @@ def run(args: argparse.Namespace) -> int:
         "rigid_vs_elastic": [e.to_boundary() for e in both],
     }
     if args.json:
+        import json
+
         print(json.dumps(report))
         return 0
     _print_six(report)

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 
 from .common import add_closure, add_geometry, geometry_from_args, mm
 
@@ -67,6 +66,8 @@ def run(args: argparse.Namespace) -> int:
             }
             for r in results
         ]
+        import json
+
         record = {
             "units": "mm",
             "geometry": source,

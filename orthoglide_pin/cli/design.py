@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 
 from ..errors import OrthoglideError
 from .common import add_geometry, geometry_from_args
@@ -73,6 +72,8 @@ def run(args: argparse.Namespace) -> int:
         write_protocol(args.out, result.protocol, limits, comment=comment, force=args.force)
     report = to_json(result, limits, args)
     if args.json:
+        import json
+
         print(json.dumps(report, allow_nan=False))
         return 0
     print_table(result, report, args)

@@ -10,7 +10,6 @@ where the loops cannot close).
 from __future__ import annotations
 
 import argparse
-import json
 
 from .common import add_closure, add_geometry, fixed, geometry_from_args, mm
 
@@ -34,6 +33,8 @@ def run(args: argparse.Namespace) -> int:
     machine = Machine(geometry)
     rows = _elastic_rows(machine) if args.closure == "elastic" else _rigid_rows(machine)
     if args.json:
+        import json
+
         print(json.dumps({"units": "mm", "closure": args.closure, "postures": rows}))
         return 0
     print(f"Seven calibration postures, full model (L = {geometry.L * 1e3:g} mm), {args.closure} closure; lengths in mm")

@@ -10,7 +10,6 @@ loops cannot close, :class:`~orthoglide_pin.study.sensitivity.ReadingSensitivity
 from __future__ import annotations
 
 import argparse
-import json
 
 from ..errors import OrthoglideError
 from .common import add_closure, add_geometry, geometry_from_args, matrix_lines, wrapped
@@ -109,6 +108,8 @@ def run(args: argparse.Namespace) -> int:
         "std_gls": std_gls,
     }
     if args.json:
+        import json
+
         print(json.dumps(report, allow_nan=False))
         return 0
     force = f", gauge force {args.gauge_force:g} N" if args.gauge_force else ""

@@ -8,7 +8,6 @@ rigid (least-squares) closure. The readings file's header and the JSON record wh
 from __future__ import annotations
 
 import argparse
-import json
 
 from ..errors import OrthoglideError
 from .common import add_closure, add_geometry, geometry_from_args, mm
@@ -103,6 +102,8 @@ def run(args: argparse.Namespace) -> int:
     header = {**measurement.header(geometry), "closure": args.closure, "source": " ".join(source.split())}
     write_readings(args.out, readings, force=args.force, header=header, names=names)
     if args.json:
+        import json
+
         print(
             json.dumps(
                 {

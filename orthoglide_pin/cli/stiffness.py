@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import itertools
-import json
 
 from ..errors import OrthoglideError
 from .common import add_geometry, fixed, geometry_from_args, mm
@@ -111,6 +110,8 @@ def run(args: argparse.Namespace) -> int:
     rows = stiffness_rows(geometry, _postures(geometry, args), wrench, args.gravity)
     loads = {"tcp_wrench_N_Nm": list(wrench) if wrench else None, "gravity_m_per_s2": [0.0, 0.0, -9.80665] if args.gravity else None}
     if args.json:
+        import json
+
         units = {"lengths": "mm", "stiffness_matrix": "blocks named with their units", "forces": "N", "moments": "N m", "energy": "J"}
         print(json.dumps({"units": units, "closure": "elastostatic", "loads": loads, "postures": rows}))
         return 0
