@@ -93,6 +93,23 @@ def test_analyse_by_hand_on_known_singular_values():
     assert info.observability == pytest.approx(expected, rel=1e-12)
 
 
+@pytest.mark.parametrize(("rows", "rank"), [(40, 4), (40, 2), (3, 3), (2, 1), (4, 4)])
+def test_analyse_equals_the_full_svd_on_tall_wide_and_deficient_jacobians(rng, rows, rank):
+    """The singular values and the complete V (the null directions included) as the full SVD gives them."""
+    k = 4
+    J = rng.normal(size=(rows, rank)) @ rng.normal(size=(rank, k)) * [1.0, 3.0, 0.2, 7.0]
+    info = analyse(J, ("a", "b", "c", "d"))
+    _, s, Vt = np.linalg.svd(J, full_matrices=True)
+    s_full = np.zeros(k)
+    s_full[: s.size] = s
+    np.testing.assert_allclose(info.singular_values, s_full, rtol=1e-12, atol=1e-12 * s[0])
+    assert info.rank == rank
+    assert info.identifiable_combinations.shape == (rank, k) and info.unidentifiable_directions.shape == (k - rank, k)
+    # the same subspaces (signs and, within the null space, bases may differ): compare projectors
+    for mine, full in ((info.identifiable_combinations, Vt[:rank]), (info.unidentifiable_directions, Vt[rank:])):
+        np.testing.assert_allclose(mine.T @ mine, full.T @ full, atol=1e-12)
+
+
 def test_rank_is_relative_to_the_largest_singular_value():
     # a singular value below 1e-9 of the largest does not count, whatever the scale
     assert analyse(np.diag([1e3, 1e-7]), ("a", "b")).rank == 1

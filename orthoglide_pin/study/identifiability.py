@@ -84,7 +84,10 @@ def analyse(jacobian_scaled: np.ndarray, parameters: tuple[str, ...]) -> Identif
     """Identifiability of the columns of a (scaled) Jacobian."""
     J = np.asarray(jacobian_scaled, dtype=float)
     n, m = J.shape
-    U, s, Vt = np.linalg.svd(J, full_matrices=True)
+    # No U is used; V must be complete (k x k: the null directions too). Tall J: the thin SVD's V
+    # is complete already, and a full U (n x n: 1074 x 1074 for the designs' candidates) costs 8 ms.
+    # Wide J (fewer readings than parameters): the full SVD, whose U is only n x n.
+    _, s, Vt = np.linalg.svd(J, full_matrices=n < m)
     s_full = np.zeros(m)
     s_full[: s.size] = s
     threshold = RANK_TOLERANCE * (s_full[0] if m else 0.0)
