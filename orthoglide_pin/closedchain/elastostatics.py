@@ -147,7 +147,10 @@ class ElastostaticSolver:
             raise ElastostaticError("the elastostatic solver needs a model of 1-dof joints (nq == nv)")
         self.chain = chain
         self.model = model
-        self.data = model.createData()
+        # pin.Data(model), not model.createData(): the binding returns createData's Data by
+        # value, a second allocation and a copy (0.20 vs 0.09-0.14 s CPU for the 168-dof gauge
+        # node model, whose Data holds nv^3 tensors)
+        self.data = pin.Data(model)
         self.springs = tuple(springs)
         self.max_iterations = max_iterations
         self.loops = LoopClosureSolver(chain, angle_weight=1.0, data=self.data)  # one Data: see LoopClosureSolver
