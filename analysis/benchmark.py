@@ -63,7 +63,7 @@ from orthoglide_pin.machine.gauges import full_model_readings  # noqa: E402
 from orthoglide_pin.machine.geometry import PARAMETERS  # noqa: E402
 from orthoglide_pin.machine.postures import POSTURES, commanded_actuators  # noqa: E402
 from orthoglide_pin.machine.pss import PSSModel  # noqa: E402
-from orthoglide_pin.machine.vjm import vjm_builds  # noqa: E402
+from orthoglide_pin.machine.vjm import initial_guess, vjm_builds  # noqa: E402
 from orthoglide_pin.report import QUICK, ReportSettings, write_report  # noqa: E402
 from orthoglide_pin.study.batch_identification import identify_pss_batch  # noqa: E402
 from orthoglide_pin.study.comparison import random_six_parameter_geometry, reachable_samples  # noqa: E402
@@ -210,7 +210,26 @@ def time_elastostatic(cases, repeat: int) -> dict:
             model.stiffness(result)
         best_k = min(best_k, time.perf_counter() - t0)
     energy = max(result.elastic_energy_J for _, result in results)
-    return {"rate": n / best, "iterations": iterations / n, "stiffness_ms": 1e3 * best_k / n, "max_energy_J": energy}
+    # the equilibria alone from the same starts: one solve at a time, then stacked (solve_many)
+    starts = [(model.solver, np.array([initial_guess(model.vjm, rho) for rho in rhos])) for model, rhos in models]
+    best_one = best_many = float("inf")
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        for solver, q0s in starts:
+            for q0 in q0s:
+                solver.solve(q0)
+        t1 = time.perf_counter()
+        for solver, q0s in starts:
+            solver.solve_many(q0s)
+        best_one, best_many = min(best_one, t1 - t0), min(best_many, time.perf_counter() - t1)
+    return {
+        "rate": n / best,
+        "iterations": iterations / n,
+        "stiffness_ms": 1e3 * best_k / n,
+        "max_energy_J": energy,
+        "solver_rate": n / best_one,
+        "stacked_rate": n / best_many,
+    }
 
 
 def time_sensitivity(geometry, eps: float = 1e-6) -> dict:
@@ -521,6 +540,13 @@ def run(
             "unit": "solves/s",
             "note": f"{elastic['iterations']:.2f} iterations; {rate_err / elastic['rate']:.1f}x the time of the rigid "
             f"least-squares closure of the same postures; preload energy up to {elastic['max_energy_J']:.1e} J",
+        },
+        {
+            "what": "elastostatic equilibria of the same postures stacked (ElastostaticSolver.solve_many)",
+            "value": elastic["stacked_rate"],
+            "unit": "solves/s",
+            "note": f"{elastic['stacked_rate'] / elastic['solver_rate']:.2f}x the rate of ElastostaticSolver.solve one at a time "
+            f"from the same starts ({elastic['solver_rate']:.0f}/s; equilibria only, no internal forces)",
         },
         {
             "what": "Cartesian stiffness matrix of the platform (6x6, at an equilibrium)",

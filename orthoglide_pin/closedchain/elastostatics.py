@@ -278,6 +278,141 @@ class ElastostaticSolver:
                 return self._equilibrium(q, lam, loads, iteration + 1)
         raise ElastostaticError(f"the elastostatic Newton iteration did not converge in {self.max_iterations} iterations")
 
+    def solve_many(self, q0s: np.ndarray, loads: Loads = NO_LOAD) -> list[Equilibrium]:
+        """:meth:`solve` (``H = K``) from each row of ``q0s`` (N x nq), the N iterations side by side.
+
+        Each row takes the steps of :meth:`solve`, with the same tests in the same order;
+        the residuals and Jacobians are still Pinocchio's, one configuration at a time, but
+        the linear algebra of an iteration (the chords, the steps, the norms and tests) is
+        stacked over the unfinished rows: most of a solve's cost is the Python around a few
+        small products. The chord is the reduced matrix of :meth:`_spring_step` inverted by
+        blocks (:meth:`_block_chords`: about half the arithmetic of its inverse); the
+        residuals are exact, so each row converges to :meth:`solve`'s equilibrium (to
+        rounding, ``tests/test_elastostatics_many.py``).
+
+        Raises:
+            ElastostaticError: as :meth:`solve`, for the first row (in row order) that
+                fails: on any failure the rows are solved again one at a time.
+        """
+        Q0 = np.array(q0s, dtype=float)
+        nq = self.model.nq
+        if Q0.ndim != 2 or Q0.shape[1] != nq or not np.all(np.isfinite(Q0)):
+            raise ElastostaticError(f"the initial configurations must be an N x {nq} array of finite numbers")
+        if self.n_rows == 0 or self._rigid_v.size == 0 or self._sprung_v.size == 0:
+            return [self.solve(q, loads) for q in Q0]  # no blocks to invert: the plain path
+        try:
+            return self._stacked(Q0.copy(), loads)
+        except ElastostaticError:
+            return [self.solve(q, loads) for q in Q0]  # solve()'s error for the first failing row
+
+    def _stacked(self, Q: np.ndarray, loads: Loads) -> list[Equilibrium]:
+        """The iterations of :meth:`solve_many` (``Q`` is moved in place)."""
+        n, nr, free = len(Q), self.n_rows, self.free
+        loaded = not loads.is_zero
+        lam = np.zeros((n, nr))
+        previous, last_ratio = np.full(n, math.inf), np.ones(n)
+        chords: list[np.ndarray] = []  # per row, from its first iteration: see _block_chords
+        results: list[Equilibrium | None] = [None] * n
+        active = np.arange(n)
+        for iteration in range(self.max_iterations + 1):
+            c, A = self._stacked_constraints(Q[active])
+            gradient = Q[active] @ self.K  # K symmetric: the rows of K q
+            if loaded:
+                gradient -= np.array([self.load_torque(Q[k], loads) for k in active])
+            if iteration < FROZEN_AFTER:
+                chords = self._block_chords(A)
+            rows = [chord[active] for chord in chords]
+            steps, lam[active] = self._chord_steps(c, A, gradient, lam[active], rows)
+            Q[np.ix_(active, free)] += steps
+            largest = np.abs(steps).max(axis=1)
+            before = previous[active]
+            ratio = np.divide(largest, before, out=np.ones_like(largest), where=np.isfinite(before))
+            rate = np.maximum(ratio, last_ratio[active])
+            last_ratio[active], previous[active] = ratio, largest
+            settled = rate < 0.5
+            settled[settled] = largest[settled] * rate[settled] / (1.0 - rate[settled]) < STEP_TOLERANCE
+            if np.any(np.abs(Q[np.ix_(active, self._spring_rotations)]).max(axis=1, initial=0.0) > MAX_SPRING_ROTATION):
+                raise ElastostaticError("a spring rotates beyond the small-deflection range")  # solve() says more
+            done = (settled | (largest < STEP_TOLERANCE)) & (np.abs(c).max(axis=1) < 1e3 * CLOSURE_TOLERANCE)
+            if np.any(done):
+                for k, eq in zip(active[done], self._equilibria(Q[active[done]], lam[active[done]], loads, iteration + 1)):
+                    results[k] = eq
+                active = active[~done]
+            if active.size == 0:
+                return results  # type: ignore[return-value]
+        raise ElastostaticError("no convergence")  # solve() says more
+
+    def _stacked_constraints(self, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`_constraints` at each row of ``Q``: ``(N, n_rows)`` residuals and ``(N, n_rows, nv)`` matrices."""
+        c = np.empty((len(Q), self.n_rows))
+        A = np.empty((len(Q), self.n_rows, self.model.nv))
+        for i, q in enumerate(Q):
+            c[i], A[i] = self._constraints(q)
+        return c, A
+
+    def _block_chords(self, A: np.ndarray) -> list[np.ndarray]:
+        """The chord of :meth:`_spring_step` for a stack of constraint matrices, by blocks.
+
+        The reduced matrix ``[[-S, A_r], [A_r^T, 0]]`` (``S = A_s C A_s^T``, positive
+        definite when the springs move every loop row) is inverted through ``S^-1``,
+        ``G = S^-1 A_r`` and ``T^-1 = (A_r^T G)^-1``: a 30 and an 18 instead of a 48 for
+        the Orthoglide.
+
+        Returns:
+            ``[S^-1, G, T^-1, C A_s^T]``, each stacked over the rows.
+
+        Raises:
+            ElastostaticError: a block that is singular or not finite.
+        """
+        As = A[:, :, self._sprung_v]
+        CAt = (As @ self._spring_compliance).transpose(0, 2, 1)  # C symmetric: (A_s C)^T
+        Ar = A[:, :, self._rigid_v]
+        try:
+            Si = np.linalg.inv(As @ CAt)
+            G = Si @ Ar
+            Ti = np.linalg.inv(Ar.transpose(0, 2, 1) @ G)
+        except np.linalg.LinAlgError:
+            raise ElastostaticError("singular block") from None
+        if not (np.all(np.isfinite(Si)) and np.all(np.isfinite(Ti))):
+            raise ElastostaticError("singular block")
+        return [Si, G, Ti, CAt]
+
+    def _chord_steps(
+        self, c: np.ndarray, A: np.ndarray, gradient: np.ndarray, lam: np.ndarray, chords: list[np.ndarray]
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`_spring_step` for a stack of rows, each with its chord (:meth:`_block_chords`): steps and new multipliers.
+
+        The reduced system ``[[-S, A_r], [A_r^T, 0]] [dlam; dq_r] = [a; b]`` by its blocks:
+        ``dq_r = T^-1 (b + G^T a)``, ``dlam = G dq_r - S^-1 a``.
+        """
+        Si, G, Ti, CAt = chords
+        R = gradient[:, self.free] + (lam[:, None, :] @ A[:, :, self.free])[:, 0]
+        Rs, Rr = R[:, self._sprung_in_free], R[:, self._rigid_in_free]
+        a = (Rs[:, None, :] @ CAt)[:, 0] - c
+        dq_r = (Ti @ (((a[:, None, :] @ G)[:, 0] - Rr)[:, :, None]))[:, :, 0]
+        dlam = (G @ dq_r[:, :, None])[:, :, 0] - (Si @ a[:, :, None])[:, :, 0]
+        step = np.empty((len(c), self.n_free))
+        step[:, self._sprung_in_free] = -(Rs @ self._spring_compliance + (CAt @ dlam[:, :, None])[:, :, 0])
+        step[:, self._rigid_in_free] = dq_r
+        return step, lam + dlam
+
+    def _equilibria(self, Q: np.ndarray, lam: np.ndarray, loads: Loads, iterations: int) -> list[Equilibrium]:
+        """:meth:`_equilibrium` of each row of ``Q`` (with its multipliers), the evidence stacked."""
+        c, A = self._stacked_constraints(Q)
+        gradient = Q @ self.K
+        if not loads.is_zero:
+            gradient -= np.array([self.load_torque(q, loads) for q in Q])
+        stationarity = gradient[:, self.free] + (lam[:, None, :] @ A[:, :, self.free])[:, 0]
+        energies = 0.5 * np.einsum("ki,ki->k", gradient if loads.is_zero else Q @ self.K, Q)
+        out = []
+        closure, balance = np.abs(c).max(axis=1).tolist(), np.abs(stationarity).max(axis=1).tolist()
+        for q, m, energy, ck, sk in zip(Q, lam, energies.tolist(), closure, balance):
+            q, m = q.copy(), m.copy()
+            q.setflags(write=False)
+            m.setflags(write=False)
+            out.append(Equilibrium(q, m, energy, ck, sk, iterations))
+        return out
+
     def _spring_step(
         self, c: np.ndarray, A: np.ndarray, gradient: np.ndarray, lam: np.ndarray, refactor: bool
     ) -> tuple[np.ndarray, np.ndarray]:

@@ -12,9 +12,11 @@ Where the rigid loops close exactly and no load is applied, the elastostatic
 equilibrium *is* the rigid closure with every spring at zero (``tests/test_elastostatics.py``
 checks it to 1e-12 m). :func:`full_model_poses` uses that: it solves the rigid closure
 first (about ten times cheaper) and the elastostatic equilibrium only where the rigid
-closure is not exact, warm-started from a predicted deformation (the previous sample's
-along a line of samples, or one given per sample). ``tests/test_full_model.py`` checks
-the result against one cold elastostatic solve per sample.
+closure is not exact, warm-started from a predicted deformation (one given per sample,
+e.g. a nearby geometry's or the grid row before's, or the previous samples' along a line);
+those equilibria are solved side by side (``ElastostaticSolver.solve_many``), except along
+a line. ``tests/test_full_model.py`` checks the result against one cold elastostatic solve
+per sample.
 """
 
 from __future__ import annotations
@@ -95,9 +97,11 @@ def full_model_poses(
         closure: ``"elastic"`` or ``"rigid"``.
         deformations: Elastic closure: predicted deformation per sample (N x nq of the
             VJM model), e.g. the :attr:`FullModelPoses.deformation` of a nearby
-            geometry; default: zero (the PSS guess).
+            geometry; default: zero (the PSS guess). The samples' equilibria are solved
+            side by side (``ElastostaticSolver.solve_many``).
         along_line: Elastic closure without ``deformations``: the samples follow a line
-            (a grid row); each warm start extrapolates the two previous deformations.
+            (a grid row); each warm start extrapolates the two previous deformations
+            (so one solve at a time).
         force_elastic: Elastic closure: solve the elastostatic equilibrium at every
             sample, even where the rigid closure is exact (the reference path of the tests).
         rigid_residuals: Elastic closure: solve the rigid closure at every sample (its
@@ -126,10 +130,8 @@ def full_model_poses(
     tcp_id = solver.omodel.frame_id("tcp")
     tcp, angle, residual = np.zeros((n, 3)), np.zeros(n), np.full(n, np.nan)
     rigid_q = np.full((n, model.nq), np.nan)
-    model_e = None  # the VJM model, fetched at the first sample that needs it
-    deformation = elastic_q = None
-    solves = 0
-    for k, rho in enumerate(rhos):
+    need = []  # the samples that need the elastostatic equilibrium
+    for k in range(n):
         rigid = rigid_results[k]
         if rigid is not None:
             residual[k], rigid_q[k] = rigid.residual_m, rigid.q
@@ -138,18 +140,25 @@ def full_model_poses(
                 placement = pin.updateFramePlacement(model, data, tcp_id)
                 tcp[k], angle[k] = placement.translation, math.hypot(*pin.log3(placement.rotation))
                 continue
-        if model_e is None:
-            model_e = _elastostatics(machine, elastic_machine)
-            deformation, elastic_q = np.zeros((n, model_e.model.nq)), np.full((n, model_e.model.nq), np.nan)
-            tcp_e, indices = model_e.frame_id("tcp"), guess_indices(model_e.vjm)
-        guess = initial_guess(model_e.vjm, rho, indices)  # holds the actuators; deformations leave them at zero
-        q = _equilibrium(model_e, rho, guess, k, deformations, deformation if along_line else None, solves)
-        solves += 1
-        deformation[k] = q - guess  # type: ignore[index]
-        elastic_q[k] = q  # type: ignore[index]
-        pin.forwardKinematics(model_e.model, model_e.data, q)
-        placement = pin.updateFramePlacement(model_e.model, model_e.data, tcp_e)
-        tcp[k], angle[k] = placement.translation, math.hypot(*pin.log3(placement.rotation))
+        need.append(k)
+    deformation = elastic_q = None
+    if need:
+        model_e = _elastostatics(machine, elastic_machine)
+        deformation, elastic_q = np.zeros((n, model_e.model.nq)), np.full((n, model_e.model.nq), np.nan)
+        indices = guess_indices(model_e.vjm)
+        guesses = np.array([initial_guess(model_e.vjm, rhos[k], indices) for k in need])  # hold the actuators
+        if along_line and deformations is None:
+            elastic_q[need] = _along_line(model_e, rhos[need], guesses)
+        else:
+            starts = guesses if deformations is None else guesses + deformations[need]
+            elastic_q[need] = _equilibria(model_e, rhos[need], starts)
+        deformation[need] = elastic_q[need] - guesses
+        tcp_e = model_e.frame_id("tcp")
+        for k in need:
+            pin.forwardKinematics(model_e.model, model_e.data, elastic_q[k])
+            placement = pin.updateFramePlacement(model_e.model, model_e.data, tcp_e)
+            tcp[k], angle[k] = placement.translation, math.hypot(*pin.log3(placement.rotation))
+    solves = len(need)
     return FullModelPoses(tcp, angle, residual, deformation, solves, rigid_q, elastic_q)
 
 
@@ -175,25 +184,30 @@ def _rigid_closures(solver: ClosureSolver, rhos: np.ndarray, starts: np.ndarray 
     return results
 
 
-def _equilibrium(
-    model_e: ElastostaticModel,
-    rho: np.ndarray,
-    guess: np.ndarray,
-    k: int,
-    deformations: np.ndarray | None,
-    line: np.ndarray | None,
-    solves: int,
-) -> np.ndarray:
-    """The unloaded equilibrium at ``rho`` from the warm start of :func:`full_model_poses` (``guess``: the PSS one)."""
-    if deformations is not None:
-        start = guess + deformations[k]
-    elif line is not None and k >= 2 and solves >= 2:
-        start = guess + 2.0 * line[k - 1] - line[k - 2]
-    elif line is not None and k >= 1 and solves >= 1:
-        start = guess + line[k - 1]
-    else:
+def _equilibria(model_e: ElastostaticModel, rhos: np.ndarray, starts: np.ndarray) -> np.ndarray:
+    """The unloaded equilibria at ``rhos`` from ``starts``, their Newton iterations side by side
+    (:meth:`~orthoglide_pin.closedchain.elastostatics.ElastostaticSolver.solve_many`)."""
+    try:
+        return np.array([eq.q for eq in model_e.solver.solve_many(starts)])
+    except ElastostaticError:  # name the sample that fails: one at a time
+        return np.array([_equilibrium(model_e, rho, start) for rho, start in zip(rhos, starts)])
+
+
+def _along_line(model_e: ElastostaticModel, rhos: np.ndarray, guesses: np.ndarray) -> np.ndarray:
+    """The unloaded equilibria along a line of samples, each warm-started by extrapolating the two previous deformations."""
+    out = np.empty_like(guesses)
+    for k, (rho, guess) in enumerate(zip(rhos, guesses)):
         start = guess
-    # The equilibrium only (ElastostaticModel.solve also derives the internal forces).
+        if k >= 2:
+            start = guess + 2.0 * (out[k - 1] - guesses[k - 1]) - (out[k - 2] - guesses[k - 2])
+        elif k == 1:
+            start = guess + (out[0] - guesses[0])
+        out[k] = _equilibrium(model_e, rho, start)
+    return out
+
+
+def _equilibrium(model_e: ElastostaticModel, rho: np.ndarray, start: np.ndarray) -> np.ndarray:
+    """The unloaded equilibrium at ``rho`` from ``start`` (the equilibrium only: ElastostaticModel.solve also derives forces)."""
     try:
         return model_e.solver.solve(start).q
     except ElastostaticError as exc:

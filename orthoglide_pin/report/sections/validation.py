@@ -54,12 +54,16 @@ def _slice_map(geometry: Geometry, g: Geometry, xs: np.ndarray, z: float, machin
     pss = PSSModel.from_geometry(geometry)
     machine.set_geometry(g)
     values = np.full((len(xs), len(xs)), np.nan)  # NaN: outside the actuator limits
+    above: dict[int, np.ndarray] = {}  # the row before's deformations, by column
     for i, y in enumerate(xs):
         columns, rhos_row = _row_commands(nominal, xs, y, z)
         if not columns:
             continue
-        # a grid row: warm starts along it; no rigid residuals needed once the rigid loops miss
-        poses = full_model_poses(machine, rhos_row, closure, along_line=True, rigid_residuals=False)
+        # a grid row in one stacked elastostatic solve, warm-started from the row before
+        # (where it has every column); no rigid residuals needed once the rigid loops miss
+        starts = np.array([above[j] for j in columns]) if all(j in above for j in columns) else None
+        poses = full_model_poses(machine, rhos_row, closure, deformations=starts, rigid_residuals=False)
+        above = {} if poses.deformation is None else dict(zip(columns, poses.deformation))
         values[i, columns] = np.linalg.norm(poses.tcp - pss.direct_kinematics(rhos_row), axis=1) * 1e3
     return values
 
