@@ -152,3 +152,36 @@ def test_visual_model_is_built_on_request_for_the_current_geometry(rng):
     for a, b in zip(visual.geometryObjects, reference.geometryObjects):
         assert a.name == b.name
         np.testing.assert_allclose(a.placement.homogeneous, b.placement.homogeneous, rtol=0, atol=1e-12)
+
+
+def test_every_reader_of_a_moved_machines_elastostatic_model_sees_the_current_geometry(rng):
+    # The machine writes a geometry change into its elastostatic model when the model is next
+    # read (Machine.elastostatics), not in set_geometry: every study path that reads it after a
+    # move must get the model of the machine's geometry, against models built for it afresh.
+    from orthoglide_pin.machine.elastic_closure import closure_solver
+    from orthoglide_pin.machine.elastostatics import ElastostaticModel
+    from orthoglide_pin.study.elastic_sensitivity import ElasticReadingSensitivity, elastic_reading_sensitivity
+    from orthoglide_pin.study.full_model import full_model_poses
+
+    rho = commanded_actuators(PROTOTYPE, "XMax")
+    machine = Machine(PROTOTYPE)
+    held = machine.elastostatics  # a reference kept across the moves
+    closure_solver(machine, "elastic").solve(rho)
+    elastic_reading_sensitivity(machine).readings()
+    for _ in range(2):
+        machine.set_parameters(random_parameters(rng, mm=0.2, deg=0.1))
+        geometry = machine.geometry
+        fresh = ElastostaticModel(geometry)
+        expected = fresh.solve(rho)
+        # the full model's poses (the elastostatic equilibria read through the property)
+        poses = full_model_poses(machine, rho[None, :], "elastic", force_elastic=True)
+        np.testing.assert_allclose(poses.tcp[0], expected.tcp, rtol=0, atol=1e-12)
+        # the elastic closure solver (rebuilt per geometry, from the property)
+        np.testing.assert_allclose(closure_solver(machine, "elastic").solve(rho).q, expected.q, rtol=0, atol=1e-12)
+        # the elastic reading sensitivity kept with the machine
+        np.testing.assert_allclose(
+            elastic_reading_sensitivity(machine).readings(), ElasticReadingSensitivity(geometry).readings(), rtol=0, atol=1e-12
+        )
+        # the property itself, and the reference kept across the move once it was read again
+        assert machine.elastostatics is held and held.geometry == geometry
+        np.testing.assert_allclose(held.solve(rho).tcp, expected.tcp, rtol=0, atol=1e-12)

@@ -142,10 +142,10 @@ def test_beam_short_sides_update_in_place_and_switching_builds_once(rng):
     machine = Machine(PROTOTYPE)
     model = machine.elastostatics
     builds = vjm_builds()
-    machine.set_geometry(BEAMS)  # rigid -> beams: new spring joints, one build
-    assert vjm_builds() == builds + 1 and machine.elastostatics is model
+    machine.set_geometry(BEAMS)  # rigid -> beams: new spring joints, one build (on the next read)
+    assert machine.elastostatics is model and vjm_builds() == builds + 1
     machine.set_parameters([1e-4], names=("dL_z",))  # then in place again
-    assert vjm_builds() == builds + 1
+    assert machine.elastostatics is model and vjm_builds() == builds + 1
     fresh = ElastostaticModel(machine.geometry)
     assert_same_model(model.vjm, fresh.vjm)
     assert_same_equilibria(model, fresh)

@@ -165,9 +165,10 @@ def test_the_machine_builds_its_elastostatic_model_once(rng):
     model = machine.elastostatics
     builds = vjm_builds()
     for _ in range(3):
+        before = model.geometry
         machine.set_geometry(random_geometry(rng, mm=0.2, deg=0.1))
-        assert model.geometry == machine.geometry  # written on the geometry change, before any access
-        assert machine.elastostatics is model
+        assert model.geometry == before  # not written on the geometry change: on the next read
+        assert machine.elastostatics is model and model.geometry == machine.geometry
     assert vjm_builds() == builds
     fresh = ElastostaticModel(machine.geometry)
     assert vjm_builds() == builds + 1  # the counter does count builds
@@ -214,6 +215,7 @@ def test_stiffness_and_geometric_parameters_mix_in_one_vector(rng):
     machine.set_parameters([1e-4, -5e-5, *stiffness.values()], names)
     assert machine.geometry.dL[0] == 1e-4 and machine.geometry.bar_length_diff[2] == -5e-5
     assert machine.geometry.stiffness.material.young_modulus_Pa == stiffness["young_modulus_Pa"]
+    assert machine.elastostatics is model
     assert_same_model(model.vjm, ElastostaticModel(machine.geometry).vjm)
 
 
@@ -231,6 +233,7 @@ def test_springs_and_masses_scale_as_beam_theory_says():
         density_kg_per_m3=0.5 * m.density_kg_per_m3,
         actuator_stiffness_N_per_m=0.25 * PROTOTYPE.stiffness.actuator_stiffness_N_per_m,
     )
+    assert machine.elastostatics is model  # the read that writes the new springs and masses
     for spring, before in zip(model.vjm.springs, before_springs):
         factor = 0.25 if spring.name.endswith("_actuator_spring") else 3.0
         np.testing.assert_allclose(spring.stiffness, factor * before, rtol=1e-12, atol=0, err_msg=spring.name)
@@ -246,6 +249,7 @@ def test_rectangular_bar_sections_through_the_machine():
     model = machine.elastostatics
     machine.set_stiffness(bar_width_m=0.012, bar_height_m=0.025)
     assert machine.geometry.stiffness.bar_section == RectangularSection(0.012, 0.025)
+    assert machine.elastostatics is model
     assert_same_model(model.vjm, ElastostaticModel(machine.geometry).vjm)
     with pytest.raises(GeometryError, match="bar_outer_diameter_m does not apply to the bars' section"):
         machine.set_stiffness(bar_outer_diameter_m=0.02)

@@ -11,8 +11,12 @@ link inertias, actuator limits and constraint anchors are written into the exist
 ``pin.Model`` (see :mod:`orthoglide_pin.machine.placements`), and every cache is
 dropped. ``tests/test_machine.py`` checks the updated model against one parsed from the
 regenerated URDF. The elastostatic (VJM) model, once built (:attr:`Machine.elastostatics`),
-is updated in place too, on every geometry change: the same object stays the model of
-the current geometry (``tests/test_vjm_update.py`` checks it against fresh builds).
+is updated in place too, when it is next read after a geometry change (a fit or a rigid
+study that moves the machine through many geometries and never reads it does not pay for
+it): the same object, brought to the current geometry by the property. A reference kept
+across a geometry change is the model of the geometry it was read at until it is read
+again through :attr:`Machine.elastostatics` (``tests/test_vjm_update.py`` checks it
+against fresh builds, ``tests/test_machine.py`` that each reader sees the current one).
 
 Study code keeps what it derives from the machine in :meth:`Machine.memo` (for example
 the reading sensitivity), which is dropped with the other caches when the geometry
@@ -95,8 +99,7 @@ class Machine:
         self.omodel.geometry = geometry
         self.solver.geometry_changed()
         self._memo.clear()
-        if self._elastostatics is not None:
-            self._elastostatics.set_geometry(geometry)
+        # The elastostatic model follows on its next read (:attr:`elastostatics`), not here.
 
     def parameter_vector(self, names: Sequence[str] = tuple(PARAMETERS)) -> np.ndarray:
         """Values of named parameters of the current geometry (SI: m, rad; stiffness ones as named)."""
@@ -162,13 +165,16 @@ class Machine:
         """The elastostatic (VJM) model of the current geometry, built on first use, once per machine.
 
         Its own Pinocchio model with the virtual springs of ``geometry.stiffness``
-        (:mod:`orthoglide_pin.machine.elastostatics`); every later geometry change writes
-        into it in place (the same object, always the current geometry's).
+        (:mod:`orthoglide_pin.machine.elastostatics`). After a geometry change, reading it
+        writes the new geometry into it in place (the same object, its spring factors
+        kept): read it again after moving the machine rather than keeping it across the move.
         """
         if self._elastostatics is None:
             from .elastostatics import ElastostaticModel
 
             self._elastostatics = ElastostaticModel(self._geometry)
+        else:  # a no-op at its geometry (ElastostaticModel.set_geometry compares first)
+            self._elastostatics.set_geometry(self._geometry)
         return self._elastostatics
 
     @property
