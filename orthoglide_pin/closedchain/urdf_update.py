@@ -22,7 +22,7 @@ parent body) and visual or collision geometry; the model is meant for kinematics
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 from typing import NamedTuple
 
 import numpy as np
@@ -106,6 +106,10 @@ def rotation_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.eye(3) + K + K @ K / (1.0 + c)
 
 
+#: Steps of a write, one per frame of the model (after the universe): what its placement is made of.
+_JOINT, _FIXED, _ROOT_BODY, _TURNED_BODY, _FIXED_BODY = range(5)
+
+
 class UrdfKinematicsUpdate:
     """Writes the kinematics of URDFs of one tree into a model parsed from one of them.
 
@@ -121,12 +125,37 @@ class UrdfKinematicsUpdate:
     def __init__(self, model: pin.Model, urdf_text: str) -> None:
         self.model = model
         joints = parse_urdf_joints(urdf_text)
-        self._names = {name for name, joint in joints.items()}
+        self._names = frozenset(joints)
         self._parsed_axes = {name: joint.axis for name, joint in joints.items() if joint.kind in MOVING_TYPES}
+        self._moving = frozenset(self._parsed_axes)
         moving = {model.names[j] for j in range(1, model.njoints)}
-        if moving != set(self._parsed_axes):
+        if moving != self._moving:
             raise ModelFileError("the model's joints are not the URDF's moving joints")
         self._joint_of_link = {joint.child: name for name, joint in joints.items()}
+        self._plan = self._frame_plan(joints)
+        self._frame_ids: dict[str, int] = {}
+
+    def _frame_plan(self, joints: dict[str, UrdfJoint]) -> list[tuple]:
+        """Per frame, the step that writes its placement: the tree's structure, the same for every URDF of it."""
+        model = self.model
+        plan: list[tuple] = []
+        for k in range(1, len(model.frames)):  # frame 0 is the universe
+            frame = model.frames[k]
+            if frame.type == pin.FrameType.JOINT:
+                joint = joints[frame.name]
+                j = frame.parentJoint
+                plan.append((_JOINT, k, frame.name, joint.parent, j, model.joints[j].idx_q, model.joints[j].idx_v, joint.kind))
+            elif frame.type == pin.FrameType.FIXED_JOINT:
+                plan.append((_FIXED, k, frame.name, joints[frame.name].parent))
+            elif frame.type == pin.FrameType.BODY:
+                by = self._joint_of_link.get(frame.name)
+                if by is None:  # the root link
+                    plan.append((_ROOT_BODY, k, frame.name))
+                elif joints[by].kind in MOVING_TYPES:
+                    plan.append((_TURNED_BODY, k, frame.name, by))
+                else:
+                    plan.append((_FIXED_BODY, k, frame.name, frame.parentFrame))
+        return plan
 
     def write(self, urdf_text: str, constraints: Iterable = (), anchors: Iterable[tuple[str, str]] = ()) -> None:
         """Make the model that of ``urdf_text`` (same tree), in place.
@@ -144,42 +173,84 @@ class UrdfKinematicsUpdate:
         joints = parse_urdf_joints(urdf_text)
         if set(joints) != self._names:
             raise ModelFileError("the URDF's joints are not those of the model")
+        self.write_kinematics(
+            {name: joint.origin for name, joint in joints.items()},
+            {name: joints[name].axis for name in self._moving},
+            {name: joint.limits for name, joint in joints.items() if joint.limits is not None},
+            constraints,
+            anchors,
+        )
+
+    def write_kinematics(
+        self,
+        origins: Mapping[str, pin.SE3],
+        axes: Mapping[str, np.ndarray],
+        limits: Mapping[str, tuple[float, float, float, float]] | None = None,
+        constraints: Iterable = (),
+        anchors: Iterable[tuple[str, str]] = (),
+    ) -> None:
+        """Make the model that of a URDF of the same tree given by its numbers, in place (no text).
+
+        Args:
+            origins: Every joint's origin in its parent link's frame (SE3, m), by URDF name.
+            axes: Every moving joint's unit axis in its joint frame.
+            limits: ``(lower, upper, velocity, effort)`` (SI) of the joints whose limits to
+                write; the others keep theirs (continuous joints: velocity and effort only).
+            constraints, anchors: As in :meth:`write`.
+
+        Raises:
+            ModelFileError: ``origins`` is not every joint, or ``axes`` not every moving joint.
+        """
+        if origins.keys() != self._names or axes.keys() != self._moving:
+            raise ModelFileError("the placements' joints are not those of the model")
         model = self.model
-        link_placement: dict[str, pin.SE3] = {}  # link frame in its Pinocchio joint's frame
-        turn = {name: rotation_between(self._parsed_axes[name], joints[name].axis) for name in self._parsed_axes}
+        # A turned axis keeps its joint type: the turn goes into the joint placement, its
+        # inverse into the child link's frame (None: the axis is the parsed one).
+        turn = {}
+        for name, parsed in self._parsed_axes.items():
+            axis = axes[name]
+            turn[name] = None if parsed.tolist() == axis.tolist() else rotation_between(parsed, axis)  # lists: cheaper than numpy here
+        limits = limits or {}
         frames = model.frames
-        for k in range(1, len(frames)):  # frame 0 is the universe
-            frame = frames[k]
-            if frame.type == pin.FrameType.JOINT:
-                joint = joints[frame.name]
-                parent = link_placement.get(joint.parent, pin.SE3.Identity())
-                j = frame.parentJoint
-                model.jointPlacements[j] = parent * joint.origin * pin.SE3(turn[frame.name], np.zeros(3))
-                if joint.limits is not None:
-                    lower, upper, velocity, effort = joint.limits
-                    q, v = model.joints[j].idx_q, model.joints[j].idx_v
-                    if joint.kind != "continuous":
+        link_placement: dict[str, pin.SE3] = {}  # link frame in its Pinocchio joint's frame
+        identity = pin.SE3.Identity()
+        for step in self._plan:
+            kind, k, name = step[0], step[1], step[2]
+            if kind == _JOINT:
+                _, _, _, parent, j, q, v, urdf_kind = step
+                placement = link_placement.get(parent, identity) * origins[name]
+                if turn[name] is not None:
+                    placement = placement * pin.SE3(turn[name], np.zeros(3))
+                model.jointPlacements[j] = placement
+                if name in limits:
+                    lower, upper, velocity, effort = limits[name]
+                    if urdf_kind != "continuous":
                         model.lowerPositionLimit[q], model.upperPositionLimit[q] = lower, upper
                     model.velocityLimit[v], model.effortLimit[v] = velocity, effort
                 continue
-            if frame.type == pin.FrameType.FIXED_JOINT:
-                joint = joints[frame.name]
-                frame.placement = link_placement.get(joint.parent, pin.SE3.Identity()) * joint.origin
-            elif frame.type == pin.FrameType.BODY:
-                by = self._joint_of_link.get(frame.name)
-                if by is None:  # the root link
-                    frame.placement = pin.SE3.Identity()
-                elif joints[by].kind in MOVING_TYPES:
-                    frame.placement = pin.SE3(turn[by].T, np.zeros(3))
-                else:
-                    frame.placement = frames[frame.parentFrame].placement
-                link_placement[frame.name] = frame.placement
+            frame = frames[k]
+            if kind == _FIXED:
+                frame.placement = link_placement.get(step[3], identity) * origins[name]
+            elif kind == _ROOT_BODY:
+                frame.placement = identity
+            elif kind == _TURNED_BODY:
+                R = turn[step[3]]
+                frame.placement = identity if R is None else pin.SE3(R.T, np.zeros(3))
             else:
-                continue
+                frame.placement = frames[step[3]].placement
+            if kind != _FIXED:
+                link_placement[name] = frame.placement
             frames[k] = frame
         for cm, (first, second) in zip(constraints, anchors):
-            cm.joint1_placement = frames[model.getFrameId(first)].placement
-            cm.joint2_placement = frames[model.getFrameId(second)].placement
+            cm.joint1_placement = frames[self._frame_id(first)].placement
+            cm.joint2_placement = frames[self._frame_id(second)].placement
+
+    def _frame_id(self, name: str) -> int:
+        try:
+            return self._frame_ids[name]
+        except KeyError:
+            frame_id = self._frame_ids[name] = self.model.getFrameId(name)
+            return frame_id
 
 
 __all__ = ["UrdfJoint", "UrdfKinematicsUpdate", "parse_urdf_joints", "rotation_between"]

@@ -40,6 +40,7 @@ from ..machine.gauges import READINGS, ExperimentDesign, observations_jacobian_f
 from ..machine.geometry import SIX_PARAMETERS, Geometry
 from ..machine.machine import Machine
 from ..machine.model import OrthoglideModel
+from ..machine.placements import sensitivity_placements
 from ..machine.postures import posture_angle
 from ..machine.pss import PSSModel
 from ..machine.urdf import generate_sidecar, generate_urdf, virtual_joint_coefficients
@@ -89,6 +90,7 @@ class ReadingSensitivity:
         sens = OrthoglideModel._load(urdf_text, yaml.safe_load(generate_sidecar()), geometry, visuals=False)
         self.sens = sens
         self._update = UrdfKinematicsUpdate(sens.model, urdf_text)
+        self._anchors = [name.split("~") for name in sens.constraint_names]
         self.sens_evaluator = ClosureSolver(sens)
         names = list(sens.model.names)
         self.virtual = np.array([sens.model.joints[j].idx_v for j, n in enumerate(names) if "_v_" in n], dtype=int)
@@ -104,17 +106,20 @@ class ReadingSensitivity:
         self._regular_q = np.array([regular.joints[j].idx_q for j in range(1, regular.njoints)], dtype=int)
 
     def set_geometry(self, geometry: Geometry) -> None:
-        """Move the sensitivity model to ``geometry`` in place (no Pinocchio parsing).
+        """Move the sensitivity model to ``geometry`` in place (no URDF text, no parsing).
 
-        The placements and virtual-joint axes of the sensitivity URDF of ``geometry`` are
-        written into the existing model (:mod:`orthoglide_pin.closedchain.urdf_update`).
+        The joint origins, virtual-joint axes and actuator limits of the sensitivity URDF of
+        ``geometry`` (:func:`~orthoglide_pin.machine.placements.sensitivity_placements`, the
+        URDF's numbers without its text) are written into the existing model
+        (:meth:`~orthoglide_pin.closedchain.urdf_update.UrdfKinematicsUpdate.write_kinematics`).
         The closure solver of the regular model must be at ``geometry`` too (a machine's
         solver is, once the machine was moved there).
         """
         if geometry == self.geometry:
             return
         sens = self.sens
-        self._update.write(generate_urdf(geometry, sensitivity=True), sens.constraints, [n.split("~") for n in sens.constraint_names])
+        placements = sensitivity_placements(geometry)
+        self._update.write_kinematics(placements.origins, placements.axes, placements.limits, sens.constraints, self._anchors)
         self.geometry = sens.geometry = geometry
         self.sens_evaluator.geometry_changed()
 
