@@ -94,6 +94,24 @@ def test_direct_construction_is_checked_too():
         Geometry(drho=(0.0, 0.0, float("inf")))
 
 
+def test_several_parameters_at_once_equal_one_at_a_time(rng):
+    names = list(PARAMETERS)
+    for _ in range(20):
+        chosen = [names[k] for k in rng.integers(0, len(names), rng.integers(1, 12))]  # repeats: the last one counts
+        values = rng.uniform(-1e-3, 1e-3, len(chosen))
+        expected = PROTOTYPE
+        for name, value in zip(chosen, values):
+            expected = expected.with_parameter(name, value)
+        got = PROTOTYPE.with_parameters(dict(zip(chosen, values)))
+        assert got == expected
+        assert {n: got.parameter(n) for n in names} == {n: expected.parameter(n) for n in names}
+    assert PROTOTYPE.with_parameters({}) == PROTOTYPE
+    with pytest.raises(GeometryError, match="exceeds"):
+        PROTOTYPE.with_parameters({"axis_tilt_y_b": 0.01, "axis_tilt_z_a": 1.0})
+    with pytest.raises(GeometryError, match="unknown parameter"):
+        PROTOTYPE.with_parameters({"drho_w": 0.0})
+
+
 def test_named_parameters_cover_every_field_once():
     assert set(SIX_PARAMETERS) | set(ERROR_PARAMETERS) == set(PARAMETERS)
     assert len(SIX_PARAMETERS) == 6

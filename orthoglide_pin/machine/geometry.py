@@ -165,6 +165,19 @@ class Geometry:
             current[leg] = tuple(pair)
         return dataclasses.replace(self, **{field: tuple(current)})
 
+    def with_parameters(self, values: Mapping[str, float]) -> Geometry:
+        """A copy with named scalar parameters set (SI): :meth:`with_parameter` for each, in
+        order, with one new geometry (one validation) instead of one per parameter."""
+        fields: dict[str, list] = {}
+        for name, value in values.items():
+            field, leg, comp = _parameter_slot(name)
+            current = fields.setdefault(field, [v if comp is None else list(v) for v in getattr(self, field)])
+            if comp is None:
+                current[leg] = float(value)
+            else:
+                current[leg][comp] = float(value)
+        return dataclasses.replace(self, **{f: tuple(v if isinstance(v, float) else tuple(v) for v in c) for f, c in fields.items()})
+
 
 # Scalar parameter names: name -> (field, leg, component or None, unit at the boundary).
 def _build_parameters() -> dict[str, tuple[str, int, int | None, str]]:

@@ -124,13 +124,10 @@ class Machine:
                 is then unchanged).
         """
         values = check_parameter_vector(values, names)
-        geometry = self._geometry
-        stiffness = {}
+        stiffness, geometric = {}, {}
         for name, value in zip(names, values.tolist()):
-            if is_stiffness_parameter(name):
-                stiffness[name] = value
-            else:
-                geometry = geometry.with_parameter(name, value)
+            (stiffness if is_stiffness_parameter(name) else geometric)[name] = value
+        geometry = self._geometry.with_parameters(geometric)
         if stiffness:
             geometry = geometry.replace(stiffness=with_stiffness_parameters(geometry.stiffness, stiffness))
         self.set_geometry(geometry)

@@ -112,9 +112,11 @@ def _short_direction(direction: np.ndarray, names: tuple[str, ...], terms: int =
 
 
 def _with_parameters(geometry: Geometry, names: tuple[str, ...], values: np.ndarray) -> Geometry:
-    for name, value in zip(names, values):
-        geometry = geometry.with_parameter(name, geometry.parameter(name) + float(value))
-    return geometry
+    """``geometry`` with ``values`` added to the named parameters (one new geometry per fit evaluation)."""
+    changed: dict[str, float] = {}
+    for name, value in zip(names, np.asarray(values, dtype=float).tolist()):
+        changed[name] = changed.get(name, geometry.parameter(name)) + value
+    return geometry.with_parameters(changed)
 
 
 def identify_linear(
