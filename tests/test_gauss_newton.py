@@ -53,6 +53,8 @@ def check_against_scipy(readings, names, start, machine):
     # the reported Jacobian is the one at the estimate
     expected = ReadingSensitivity(new.geometry).jacobian(resolve_parameters(names))
     np.testing.assert_allclose(new.jacobian, expected, rtol=0, atol=1e-12)
+    # scipy's too (least_squares' own evaluation at its answer)
+    np.testing.assert_allclose(old.jacobian, ReadingSensitivity(old.geometry).jacobian(resolve_parameters(names)), rtol=0, atol=1e-12)
     return new
 
 

@@ -364,8 +364,12 @@ def _gauss_newton(residual, jac, x0: np.ndarray, r0: np.ndarray, J0: np.ndarray,
 
 
 def _least_squares(residual, jac, x0: np.ndarray, tolerance: float):
-    """Scipy's MINPACK Levenberg-Marquardt from ``x0``: ``(x, residual, Jacobian at x, evaluations)``."""
+    """Scipy's MINPACK Levenberg-Marquardt from ``x0``: ``(x, residual, Jacobian at x, evaluations)``.
+
+    The Jacobian is scipy's ``fit.jac``: ``jac(fit.x)``, which least_squares evaluates
+    itself after MINPACK returns (its own cache at that point, not asked for again here).
+    """
     fit = scipy.optimize.least_squares(residual, x0, jac=jac, method="lm", xtol=tolerance, ftol=tolerance, gtol=tolerance)
     if not fit.success:
         raise OrthoglideError(f"nonlinear identification failed: {fit.message}")
-    return fit.x, fit.fun, jac(fit.x), int(fit.nfev)
+    return fit.x, fit.fun, np.asarray(fit.jac, dtype=float), int(fit.nfev)
