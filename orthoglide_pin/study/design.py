@@ -136,10 +136,10 @@ def candidate_readings(
     d = nominal_displacements(geometry, legs, fracs, dirs, points)
     ok = (np.abs(d.along) <= limits.gauge_range) & (np.abs(d.across) <= limits.contact_margin)
     ok &= np.minimum(d.from_carriage, d.from_platform) >= limits.end_clearance
-    readings = [
-        ProtocolReading(f"c{k}", int(legs[k]), float(fracs[k]), int(dirs[k]), tuple(float(v) for v in points[k]))  # type: ignore[arg-type]
-        for k in np.flatnonzero(ok)
-    ]
+    # Python numbers first (tolist: the same values), not one numpy scalar at a time: 1074 readings of 39636 tried
+    keep = np.flatnonzero(ok)
+    rows = zip(keep.tolist(), legs[keep].tolist(), fracs[keep].tolist(), dirs[keep].tolist(), points[keep].tolist())
+    readings = [ProtocolReading(f"c{k}", leg, frac, d, tuple(tcp)) for k, leg, frac, d, tcp in rows]
     return readings, d.along[ok], d.across[ok], len(tcps), len(legs)
 
 
