@@ -298,13 +298,19 @@ def import_time(argv: tuple[str, ...], repeat: int) -> float:
     return best
 
 
+#: The third-party packages the report's modules import (its floor: what no change here can save).
+REPORT_LIBRARIES = "numpy, pinocchio, scipy.optimize, matplotlib.figure, markdown_it, meshcat"
+
+
 def time_start(repeat: int) -> dict:
-    """Import times [s] of ``orthoglide --help`` and ``orthoglide postures`` and of their floors."""
+    """Import times [s] of ``orthoglide --help``, ``orthoglide postures`` and the report's modules, and of their floors."""
     return {
         "help": import_time(("-m", "orthoglide_pin", "--help"), repeat),
         "help_floor": import_time(("-c", "import argparse"), repeat),
         "postures": import_time(("-m", "orthoglide_pin", "postures"), repeat),
         "postures_floor": import_time(("-c", "import numpy, pinocchio"), repeat),
+        "report": import_time(("-c", "import orthoglide_pin.report.report, orthoglide_pin.viewer"), repeat),
+        "report_floor": import_time(("-c", f"import {REPORT_LIBRARIES}"), repeat),
     }
 
 
@@ -578,7 +584,14 @@ def run(
             "value": start["postures"],
             "unit": "s",
             "note": f"{start['postures'] / start['postures_floor']:.2f}x importing numpy and pinocchio alone "
-            f"({start['postures_floor']:.3f} s)",
+            f"({start['postures_floor']:.3f} s; the package's share {start['postures'] - start['postures_floor']:.3f} s)",
+        },
+        {
+            "what": "the report's modules (and the viewer), import time (python -X importtime)",
+            "value": start["report"],
+            "unit": "s",
+            "note": f"importing the libraries alone ({REPORT_LIBRARIES}): {start['report_floor']:.3f} s; "
+            f"the package's share {start['report'] - start['report_floor']:.3f} s",
         },
         {
             "what": "geometry change, Machine in place (placements, inertias, anchors)",
