@@ -101,3 +101,28 @@ def test_stacked_errors_are_solves_errors(rng):
     bad[1, 3] = np.nan
     with pytest.raises(ElastostaticError, match="finite"):
         model.solver.solve_many(bad)
+
+
+def test_model_results_stacked_are_solves_results(rng):
+    """ElastostaticModel.solve_many: the results of solve (TCP, internal forces, cut wrenches), cold or warm-started
+    (from other springs' equilibria at other actuator values: the actuators are those of ``rhos``)."""
+    model = ElastostaticModel(_random_over_constrained(rng))
+    g = model.geometry
+    rhos = PSSModel.from_geometry(g.nominal()).inverse_kinematics(rng.uniform(0.7 * g.rho_min, 0.7 * g.rho_max, (5, 3)))
+    loads = make_loads(gravity=(0.0, 0.0, -9.80665))
+    one = [ElastostaticModel(g).solve(rho, loads) for rho in rhos]
+    other_springs = ElastostaticModel(g, factors=model.factors._replace(bar_bending=10.0)).solve_many(rhos, loads)
+    for many in (model.solve_many(rhos, loads), model.solve_many(rhos, loads, q0s=np.array([r.q for r in other_springs[::-1]]))):
+        for a, b in zip(many, one):
+            np.testing.assert_allclose(a.q, b.q, rtol=0, atol=TOLERANCE_M)
+            np.testing.assert_allclose(a.tcp, b.tcp, rtol=0, atol=TOLERANCE_M)
+            np.testing.assert_array_equal(a.rho, b.rho)
+            np.testing.assert_allclose(a.actuator_forces_N, b.actuator_forces_N, rtol=1e-9, atol=1e-9)
+            for wa, wb in zip(a.cut_wrenches, b.cut_wrenches):
+                assert wa.name == wb.name
+                np.testing.assert_allclose(wa.force_N, wb.force_N, rtol=1e-9, atol=1e-9)
+    with pytest.raises(ElastostaticError, match=r"rho = \[") as info:
+        model.solve_many(rhos, make_loads(tcp_wrench=(0, 0, -5e6, 0, 0, 0)))
+    assert "too large" in str(info.value)
+    with pytest.raises(ElastostaticError, match="q0s"):
+        model.solve_many(rhos, q0s=np.zeros((2, model.model.nq)))

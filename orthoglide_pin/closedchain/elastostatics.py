@@ -306,39 +306,39 @@ class ElastostaticSolver:
             return [self.solve(q, loads) for q in Q0]  # solve()'s error for the first failing row
 
     def _stacked(self, Q: np.ndarray, loads: Loads) -> list[Equilibrium]:
-        """The iterations of :meth:`solve_many` (``Q`` is moved in place)."""
+        """The iterations of :meth:`solve_many` (``Q`` is moved in place); the arrays hold the unfinished rows only."""
         n, nr, free = len(Q), self.n_rows, self.free
         loaded = not loads.is_zero
         lam = np.zeros((n, nr))
         previous, last_ratio = np.full(n, math.inf), np.ones(n)
         chords: list[np.ndarray] = []  # per row, from its first iteration: see _block_chords
         results: list[Equilibrium | None] = [None] * n
-        active = np.arange(n)
+        rows = np.arange(n)  # which row of q0s each unfinished row is
         for iteration in range(self.max_iterations + 1):
-            c, A = self._stacked_constraints(Q[active])
-            gradient = Q[active] @ self.K  # K symmetric: the rows of K q
+            c, A = self._stacked_constraints(Q)
+            gradient = Q @ self.K  # K symmetric: the rows of K q
             if loaded:
-                gradient -= np.array([self.load_torque(Q[k], loads) for k in active])
+                gradient -= np.array([self.load_torque(q, loads) for q in Q])
             if iteration < FROZEN_AFTER:
                 chords = self._block_chords(A)
-            rows = [chord[active] for chord in chords]
-            steps, lam[active] = self._chord_steps(c, A, gradient, lam[active], rows)
-            Q[np.ix_(active, free)] += steps
+            steps, lam = self._chord_steps(c, A, gradient, lam, chords)
+            Q[:, free] += steps
             largest = np.abs(steps).max(axis=1)
-            before = previous[active]
-            ratio = np.divide(largest, before, out=np.ones_like(largest), where=np.isfinite(before))
-            rate = np.maximum(ratio, last_ratio[active])
-            last_ratio[active], previous[active] = ratio, largest
+            ratio = np.divide(largest, previous, out=np.ones_like(largest), where=np.isfinite(previous))
+            rate = np.maximum(ratio, last_ratio)
+            last_ratio, previous = ratio, largest
             settled = rate < 0.5
             settled[settled] = largest[settled] * rate[settled] / (1.0 - rate[settled]) < STEP_TOLERANCE
-            if np.any(np.abs(Q[np.ix_(active, self._spring_rotations)]).max(axis=1, initial=0.0) > MAX_SPRING_ROTATION):
+            if np.any(np.abs(Q[:, self._spring_rotations]).max(axis=1, initial=0.0) > MAX_SPRING_ROTATION):
                 raise ElastostaticError("a spring rotates beyond the small-deflection range")  # solve() says more
             done = (settled | (largest < STEP_TOLERANCE)) & (np.abs(c).max(axis=1) < 1e3 * CLOSURE_TOLERANCE)
             if np.any(done):
-                for k, eq in zip(active[done], self._equilibria(Q[active[done]], lam[active[done]], loads, iteration + 1)):
+                for k, eq in zip(rows[done], self._equilibria(Q[done], lam[done], loads, iteration + 1)):
                     results[k] = eq
-                active = active[~done]
-            if active.size == 0:
+                keep = ~done
+                Q, lam, previous, last_ratio, rows = Q[keep], lam[keep], previous[keep], last_ratio[keep], rows[keep]
+                chords = [chord[keep] for chord in chords]
+            if rows.size == 0:
                 return results  # type: ignore[return-value]
         raise ElastostaticError("no convergence")  # solve() says more
 

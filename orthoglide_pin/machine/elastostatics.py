@@ -224,6 +224,36 @@ class ElastostaticModel:
             raise ElastostaticError(f"{where}: {exc}") from None
         return self._result(rho, eq, loads)
 
+    def solve_many(self, rhos: np.ndarray, loads: Loads = NO_LOAD, q0s: np.ndarray | None = None) -> list[ElastostaticResult]:
+        """:meth:`solve` at each row of ``rhos`` (N x 3) [m], the Newton iterations side by side
+        (:meth:`~orthoglide_pin.closedchain.elastostatics.ElastostaticSolver.solve_many`).
+
+        Args:
+            rhos: Actuator values, N x 3, paper coordinates [m].
+            loads: The loads (the same for every row).
+            q0s: Warm starts (N x nq, e.g. nearby equilibria; their actuators are
+                replaced); default: the PSS solutions with the springs at zero.
+
+        Raises:
+            ActuatorRangeError, UnreachableError, ElastostaticError: as :meth:`solve`, for
+                the first row that fails (its actuator values in the message).
+        """
+        rhos = np.atleast_2d(np.asarray(rhos, dtype=float))
+        if rhos.ndim != 2 or rhos.shape[1] != 3 or not np.all(np.isfinite(rhos)):
+            raise ElastostaticError(f"rhos must be N x 3 finite actuator values, got shape {rhos.shape}")
+        if q0s is None:
+            starts = np.array([initial_guess(self.vjm, rho, self._guess_indices) for rho in rhos]).reshape(len(rhos), -1)
+        else:
+            starts = np.array(q0s, dtype=float)
+            if starts.shape != (len(rhos), self.model.nq):
+                raise ElastostaticError(f"q0s must be {len(rhos)} x {self.model.nq}, got shape {starts.shape}")
+            starts[:, self._actuators] = rhos - self.geometry.L
+        try:
+            equilibria = self.solver.solve_many(starts, loads)
+        except ElastostaticError:  # the failing row, named: one at a time
+            equilibria = [self.solve(rho, loads, q0).equilibrium for rho, q0 in zip(rhos, starts)]
+        return [self._result(rho, eq, loads) for rho, eq in zip(rhos, equilibria)]
+
     def _result(self, rho: np.ndarray, eq: Equilibrium, loads: Loads = NO_LOAD) -> ElastostaticResult:
         model, data = self.model, self.data
         pin.framesForwardKinematics(model, data, eq.q)

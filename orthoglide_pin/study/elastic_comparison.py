@@ -74,9 +74,9 @@ class ElasticEffect(NamedTuple):
 
 
 def _elastic_discrepancy(model: ElastostaticModel, samples: np.ndarray, predicted: np.ndarray) -> tuple[float, float, float, float]:
+    """The figures of one variation over the samples (their equilibria solved side by side, from the PSS warm starts)."""
     tcp = angle = force = energy = 0.0
-    for rho, p_pss in zip(samples, predicted):
-        r = model.solve(rho)
+    for r, p_pss in zip(model.solve_many(samples), predicted):
         tcp = max(tcp, float(np.linalg.norm(r.tcp - p_pss)))
         angle = max(angle, float(np.linalg.norm(r.platform_rotation_rad)))
         forces = [np.linalg.norm(c.force_N) for c in r.cut_wrenches] + [abs(f) for f in r.actuator_forces_N]
