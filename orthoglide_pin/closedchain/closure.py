@@ -121,7 +121,6 @@ class LoopClosureSolver:
         self._weld = [loop.kind == "6d" for loop in chain.loops]
         self._pairs = list(zip(chain.constraints, self.cdatas))
         self._jacobian = np.zeros((self.n_rows, self.model.nv))  # filled in place by each Jacobian
-        self._blocks = [(cm, cd, rows, weld) for (cm, cd), rows, weld in zip(self._pairs, self.slices, self._weld)]
         self._passive = np.asarray(chain.passive_v)
         self._euclidean = self.model.nq == self.model.nv  # then q + v is the joint integration
         self.set_angle_weight(angle_weight)
@@ -136,7 +135,10 @@ class LoopClosureSolver:
         for rows, weld in zip(self.slices, self._weld):
             if weld:
                 self._row_weights[rows.start + 3 : rows.stop] = angle_weight
-        self._angle_rows = np.flatnonzero(self._row_weights != 1.0)  # the others are multiplied by 1
+        # Per loop: its model, data, rows and, for a weld, the row weights (6 x 1) that scale
+        # its log6 Jacobian's rows (a point anchor's rows are metres already: None).
+        weld_rows = np.array([1.0, 1.0, 1.0, angle_weight, angle_weight, angle_weight])[:, None]
+        self._blocks = [(cm, cd, rows, weld_rows if weld else None) for (cm, cd), rows, weld in zip(self._pairs, self.slices, self._weld)]
 
     # ---- evaluation --------------------------------------------------------
     def residual(self, q: np.ndarray) -> np.ndarray:
@@ -156,13 +158,13 @@ class LoopClosureSolver:
         model, data = self.model, self.data
         pin.computeJointJacobians(model, data, q)
         J = self._jacobian
-        for cm, cd, rows, weld in self._blocks:
-            if weld:
-                c1Mc2 = cd.c1Mc2
-                J[rows] = pin.Jlog6(c1Mc2) @ c1Mc2.toActionMatrixInverse() @ cm.jacobian(model, data, cd)
-            else:
+        for cm, cd, rows, weights in self._blocks:
+            if weights is None:
                 J[rows] = cm.jacobian(model, data, cd)
-        J[self._angle_rows] *= self.angle_weight
+            else:
+                # The twist in frame 1 mapped into frame 2, times Jlog6 of c1Mc2, is Jlog6 of its
+                # inverse times the twist (the left Jacobian of log6): one 6 x 6 product saved.
+                J[rows] = (weights * pin.Jlog6(cd.c1Mc2.inverse())) @ cm.jacobian(model, data, cd)
         return J
 
     def evaluate(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -234,8 +236,10 @@ class LoopClosureSolver:
             # definite (a singular posture), the minimum-norm SVD step is taken instead.
             H = Jp.T @ Jp
             gradient = Jp.T @ r
-            H.flat[:: H.shape[0] + 1] *= 1.0 + 1e-12
-            _, step, info = _dposv(H, gradient)
+            H.reshape(-1)[:: H.shape[0] + 1] *= 1.0 + 1e-12
+            # H is symmetric (numpy's A.T @ A is a syrk): its transpose is the Fortran-ordered
+            # H that LAPACK takes without a transposing copy.
+            _, step, info = _dposv(H.T, gradient)
             if info != 0:  # not positive definite: fall back on the SVD
                 step = np.linalg.lstsq(Jp, r, rcond=1e-10)[0]
             step = -step
@@ -264,8 +268,10 @@ class LoopClosureSolver:
         the residuals and Jacobians are still Pinocchio's, one configuration at a time,
         but the linear algebra of an iteration (normal equations, their solves, the norms)
         is done for all unfinished rows at once: most of a closure's cost is the Python
-        around a few microseconds of Pinocchio. The answers equal :meth:`close`'s to
-        rounding (``tests/test_closedchain.py``).
+        around a few microseconds of Pinocchio. A row's Jacobian is taken right after its
+        residual, while the constraint data are at its configuration, if the row is to
+        step again. The answers equal :meth:`close`'s to rounding
+        (``tests/test_closedchain.py``).
 
         Raises:
             ClosureError: as :meth:`close`, for the first row (in row order) that fails
@@ -275,27 +281,31 @@ class LoopClosureSolver:
         if Q.ndim != 2 or Q.shape[1] != self.model.nq:
             raise ValueError(f"q0s must have shape (N, {self.model.nq}), got {Q.shape}")
         n, passive = len(Q), self._passive
-        R = np.array([self.residual(q) for q in Q]).reshape(n, self.n_rows)
-        residual = np.sqrt(np.einsum("ij,ij->i", R, R))
-        previous_step, settled = np.full(n, math.inf), np.zeros(n, dtype=bool)
+        R = np.empty((n, self.n_rows))
+        jacobians = np.empty((n, self.n_rows, passive.size))  # row k's, at Q[k], when it steps next
+        # per-row scalars in lists: Python floats and bools are read and written faster than
+        # numpy scalars (this bookkeeping is most of close_many's own time)
+        first_step = self.max_iterations > 0
+        residual = [self._row_at(Q[k], R, jacobians, k, first_step) for k in range(n)]
+        previous_step, settled = [math.inf] * n, [False] * n
         results: list[ClosureResult | None] = [None] * n
         active = list(range(n))
         for iteration in range(self.max_iterations + 1):
             stepping = []
             for k in active:  # close()'s tests, row by row, in its order
                 if not math.isfinite(residual[k]):
-                    raise self._not_converged(Q[k], float(residual[k]))
+                    raise self._not_converged(Q[k], residual[k])
                 if residual[k] < self.tolerance:
-                    results[k] = self._result(Q[k], R[k], float(residual[k]), iteration, True)
+                    results[k] = self._result(Q[k], R[k], residual[k], iteration, True)
                 elif settled[k]:
-                    results[k] = self._least_squares(Q[k], R[k], float(residual[k]), iteration, strict)
+                    results[k] = self._least_squares(Q[k], R[k], residual[k], iteration, strict)
                 elif iteration == self.max_iterations:
-                    raise self._not_converged(Q[k], float(residual[k]))
+                    raise self._not_converged(Q[k], residual[k])
                 else:
                     stepping.append(k)
             if not stepping:
                 break
-            Jp = np.array([self._jacobian_at(Q[k])[:, passive] for k in stepping])
+            Jp = jacobians[stepping]
             Jt = Jp.transpose(0, 2, 1)
             H = Jt @ Jp
             gradient = (Jt @ R[stepping][:, :, None])[:, :, 0]
@@ -304,6 +314,7 @@ class LoopClosureSolver:
             steps = -self._normal_steps(H, gradient, Jp, R[stepping])
             step_norms = np.sqrt(np.einsum("ij,ij->i", steps, steps))
             gradient_norms = np.sqrt(np.einsum("ij,ij->i", gradient, gradient))
+            next_step = iteration + 1 < self.max_iterations  # else the next iteration only tests
             active = []
             for k, step, step_norm, gradient_norm in zip(stepping, steps, step_norms.tolist(), gradient_norms.tolist()):
                 if gradient_norm <= 1e-13 * (1.0 + residual[k]) or step_norm < STEP_TOLERANCE:
@@ -311,23 +322,26 @@ class LoopClosureSolver:
                     if exact is not None:
                         results[k] = self._result(*exact, iteration + 1, True)
                     else:
-                        results[k] = self._least_squares(Q[k], R[k], float(residual[k]), iteration, strict)
+                        results[k] = self._least_squares(Q[k], R[k], residual[k], iteration, strict)
                     continue
-                Q[k], R[k], residual[k], step_norm = self._line_search(Q[k], float(residual[k]), step, step_norm)
+                Q[k], R[k], residual[k], step_norm = self._line_search(Q[k], residual[k], step, step_norm)
                 rate = step_norm / previous_step[k]
                 settled[k] = 0.0 < rate < 0.5 and step_norm * rate / (1.0 - rate) < STEP_TOLERANCE
                 previous_step[k] = step_norm
+                if next_step and not settled[k] and residual[k] >= self.tolerance and math.isfinite(residual[k]):
+                    # the line search left the constraint data at Q[k]
+                    jacobians[k] = self._jacobian_at_last_residual(Q[k])[:, passive]
                 active.append(k)
         return results  # type: ignore[return-value]
 
-    def _jacobian_at(self, q: np.ndarray) -> np.ndarray:
-        # _jacobian_at_last_residual at any q: the constraint data first (close_many's rows
-        # share them). The placements of computeJointJacobians are those of forwardKinematics.
-        model, data = self.model, self.data
-        pin.computeJointJacobians(model, data, q)
-        for cm, cd in self._pairs:
-            cm.calc(model, data, cd)
-        return self._jacobian_at_last_residual(q)
+    def _row_at(self, q: np.ndarray, R: np.ndarray, jacobians: np.ndarray, k: int, steps: bool) -> float:
+        # close_many's start of row k: its residual rows into R[k], their norm, and (if it
+        # is to step: not closed, finite, ``steps``) its passive Jacobian into jacobians[k].
+        r = R[k] = self.residual(q)
+        norm = math.sqrt(float(r @ r))
+        if steps and norm >= self.tolerance and math.isfinite(norm):
+            jacobians[k] = self._jacobian_at_last_residual(q)[:, self._passive]
+        return norm
 
     def _normal_steps(self, H: np.ndarray, gradient: np.ndarray, Jp: np.ndarray, r: np.ndarray) -> np.ndarray:
         # close()'s step for stacked normal equations: positive definite (the Cholesky
