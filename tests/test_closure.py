@@ -237,3 +237,18 @@ def test_many_postures_at_once_equal_one_solve_each(rng, tilted):
             np.testing.assert_allclose(a.q, b.q, rtol=0, atol=1e-12 if results is many else 1e-10)
     with pytest.raises(ActuatorRangeError):
         solver.solve_many(np.vstack([rhos, [[geometry.L + 1.0, geometry.L, geometry.L]]]))
+
+
+def test_many_postures_out_of_range_on_request_equal_one_solve_each(prototype_solver):
+    """solve_many(allow_out_of_range=True) as solve(allow_out_of_range=True); non-finite
+    values still raise, and without the flag the range is checked."""
+    rhos = PROTOTYPE.L + np.array([[0.065, 0.0, 0.0], [0.0, -0.02, 0.063], [0.01, 0.02, 0.03]])
+    one = [prototype_solver.solve(rho, allow_out_of_range=True) for rho in rhos]
+    many = prototype_solver.solve_many(rhos, allow_out_of_range=True)
+    for a, b in zip(one, many):
+        assert a.exact and b.exact and a.iterations == b.iterations
+        np.testing.assert_allclose(a.q, b.q, rtol=0, atol=1e-12)
+    with pytest.raises(ActuatorRangeError):
+        prototype_solver.solve_many(rhos)
+    with pytest.raises(ActuatorRangeError, match="finite"):
+        prototype_solver.solve_many(np.vstack([rhos, [[PROTOTYPE.L, math.nan, PROTOTYPE.L]]]), allow_out_of_range=True)

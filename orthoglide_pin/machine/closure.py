@@ -176,7 +176,9 @@ class ClosureSolver(LoopClosureSolver):
             self._check_assembly_mode(rho, result)
         return result
 
-    def solve_many(self, rhos: np.ndarray, q0s: np.ndarray | None = None, strict: bool = False) -> list[ClosureResult]:
+    def solve_many(
+        self, rhos: np.ndarray, q0s: np.ndarray | None = None, strict: bool = False, allow_out_of_range: bool = False
+    ) -> list[ClosureResult]:
         """:meth:`solve` at each row of ``rhos`` (N x 3) [m], all rows at once.
 
         The PSS warm starts of all rows in one vectorised step, and the closures side by
@@ -189,6 +191,8 @@ class ClosureSolver(LoopClosureSolver):
                 ends farther than :data:`WARM_START_RADIUS` from its PSS warm start has its
                 assembly mode checked.
             strict: As in :meth:`solve`.
+            allow_out_of_range: As in :meth:`solve`: accept actuator values outside the
+                limits (non-finite ones still raise).
 
         Raises:
             As :meth:`solve`: the range errors of all rows first, then the closures'.
@@ -196,8 +200,12 @@ class ClosureSolver(LoopClosureSolver):
         rhos = _rows_of_three(rhos)
         if self.pss is None:  # no geometry: no warm start to vectorise
             starts = [None] * len(rhos) if q0s is None else q0s
-            return [self.solve(rho, q0, strict=strict) for rho, q0 in zip(rhos, starts)]
-        self.pss.check_actuators(rhos)  # all rows at once: non-finite or out of range
+            return [self.solve(rho, q0, strict=strict, allow_out_of_range=allow_out_of_range) for rho, q0 in zip(rhos, starts)]
+        if not allow_out_of_range:
+            self.pss.check_actuators(rhos)  # all rows at once: non-finite or out of range
+        elif not np.all(np.isfinite(rhos)):
+            bad = rhos[~np.all(np.isfinite(rhos), axis=1)][0]
+            raise ActuatorRangeError(f"actuator values must be finite, got {bad.tolist()} m", bad)
         guesses = self.initial_guesses(rhos)
         starts = guesses.copy()
         if q0s is not None:
@@ -205,10 +213,11 @@ class ClosureSolver(LoopClosureSolver):
             starts[given] = np.asarray(q0s, dtype=float)[given]
             starts[:, self.omodel.actuated] = rhos - self.omodel.geometry.L
         results = self.close_many(starts, strict=strict)
-        for rho, guess, result in zip(rhos, guesses, results):
-            # as in solve(): within WARM_START_RADIUS of the PSS start, the prototype's mode
-            if float(np.max(np.abs(result.q - guess))) > WARM_START_RADIUS:
-                self._check_assembly_mode(rho, result)
+        # as in solve(): within WARM_START_RADIUS of the PSS start, the prototype's mode (all
+        # rows' distances in one step)
+        moved = np.max(np.abs(np.array([result.q for result in results]) - guesses), axis=1) if results else np.zeros(0)
+        for k in np.flatnonzero(moved > WARM_START_RADIUS).tolist():
+            self._check_assembly_mode(rhos[k], results[k])
         return results
 
     def _check_assembly_mode(self, rho: np.ndarray, result: ClosureResult) -> None:
