@@ -13,7 +13,15 @@ from orthoglide_pin.machine.model import OrthoglideModel
 from orthoglide_pin.machine.postures import tcp_position
 from orthoglide_pin.machine.pss import PSSModel
 from orthoglide_pin.study.accuracy import accuracy_map
-from orthoglide_pin.study.compensation import WorkspaceError, check_reachable, commands, compensate, reachable, workspace_grid
+from orthoglide_pin.study.compensation import (
+    WorkspaceError,
+    check_reachable,
+    commands,
+    commands_many,
+    compensate,
+    reachable,
+    workspace_grid,
+)
 
 #: Errors beyond the paper's assumptions: the PSS model is no longer the machine.
 TILTED = PROTOTYPE.replace(
@@ -209,3 +217,26 @@ def test_elastic_compensation_puts_the_equilibrium_tcp_on_the_target():
 def test_an_over_constrained_machine_against_itself_has_no_elastic_error():
     result = accuracy_map(Machine(TILTED), Machine(TILTED), 3, closure="elastic")
     assert result.max < 1e-11
+
+
+def test_commands_side_by_side_equal_one_newton_each():
+    """commands_many (the targets' Newton iterations side by side, each keeping its first
+    Jacobian) ends on the TCP test of commands (one Newton per target): the same commands
+    within that test, and the true machine's TCP on the target."""
+    machine = Machine(TILTED)
+    grid = workspace_grid(machine, 3)
+    targets = np.vstack([TARGETS, grid[reachable(machine, grid)]])
+    one = [commands(machine, target) for target in targets]
+    eq3 = machine.pss.inverse_kinematics(targets)
+    for start in (None, eq3 + 3e-5):
+        many = commands_many(machine, targets, initial=start)
+        assert len(many) == len(targets)
+        for target, a, b in zip(targets, one, many):
+            assert b.tcp_error < 1e-13 and b.exact_closure == a.exact_closure and b.iterations >= 1
+            np.testing.assert_allclose(b.rho, a.rho, rtol=0, atol=1e-12)
+            assert np.linalg.norm(true_tcp(TILTED, b.rho) - target) < 1e-12
+    with pytest.raises(WorkspaceError, match=r"target 2 \(0, 0, 400\) mm is outside the workspace"):
+        commands_many(machine, [[0.0, 0.0, 0.0], [0.0, 0.0, 0.4]])
+    assert [c.rho.tolist() for c in commands_many(machine, targets[:2], closure="elastic")] == [
+        commands(machine, t, closure="elastic").rho.tolist() for t in targets[:2]
+    ]

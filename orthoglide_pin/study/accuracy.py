@@ -19,7 +19,7 @@ import numpy as np
 
 from ..machine.machine import Machine
 from ..machine.postures import tcp_position
-from .compensation import commands, reachable, workspace_grid
+from .compensation import commands, commands_many, reachable, workspace_grid
 
 
 class AccuracyMap(NamedTuple):
@@ -85,8 +85,11 @@ def accuracy_map(actual: Machine, model: Machine, n: int = 7, closure: str = "ri
     A rigid model within the paper's assumptions (only the six parameters off nominal) is
     commanded by eq. (3), the PSS inverse kinematics: there it is the full model's (its loops
     close exactly on the PSS solution), and Newton from it would stop before its first step.
-    Beyond them, Newton starts from eq. (3) plus the full model's correction to it, fitted
-    over the targets done so far (:class:`_Correction`).
+    Beyond them, Newton starts from eq. (3) plus the full model's correction to it
+    (:class:`_Correction`), fitted over a few targets spread over the map (rigid: the
+    others' Newton iterations then run side by side, :func:`commands_many`) or over the
+    targets done so far (elastic). The actual machine's rigid closures run side by side
+    (:meth:`ClosureSolver.solve_many <orthoglide_pin.machine.closure.ClosureSolver.solve_many>`).
     """
     from ..machine.elastic_closure import closure_solver
 
@@ -94,19 +97,48 @@ def accuracy_map(actual: Machine, model: Machine, n: int = 7, closure: str = "ri
     inside = reachable(model, grid)
     solver = closure_solver(actual, closure)
     data = solver.data  # the solver's own pin.Data
-    targets, errors = grid[inside], []
+    targets = grid[inside]
     eq3 = model.pss.inverse_kinematics(targets, check_limits=False)  # every target at once
-    correction = _Correction()
-    closed_form = closure == "rigid" and model.geometry.satisfies_paper_assumptions
-    for target, pss_rho in zip(targets, eq3):
-        if closed_form:  # eq. (3) is the full model's inverse kinematics there (to 1e-17 m): Newton would take no step
-            rho = pss_rho
-        else:  # no nominal controller's closure beside the commands: it is not mapped
-            rho = commands(model, target, closure=closure, initial=pss_rho + correction.guess(target)).rho
-            correction.add(target, rho - pss_rho)
-        result = solver.solve(rho, allow_out_of_range=True)
-        errors.append(tcp_position(solver.omodel, data, result.q) - target)
+    if closure == "rigid" and model.geometry.satisfies_paper_assumptions:
+        rhos = eq3  # eq. (3) is the full model's inverse kinematics there (to 1e-17 m): Newton would take no step
+    else:  # no nominal controller's closure beside the commands: it is not mapped
+        rhos = _commands(model, targets, eq3, closure)
+    if closure == "rigid":  # the actual machine's closures side by side (ClosureSolver.solve_many)
+        results = solver.solve_many(rhos, allow_out_of_range=True)
+    else:
+        results = [solver.solve(rho, allow_out_of_range=True) for rho in rhos]
+    errors = [tcp_position(solver.omodel, data, result.q) - target for target, result in zip(targets, results)]
     return AccuracyMap(np.unique(grid[:, 0]), targets, np.array(errors).reshape(-1, 3), grid[~inside])
+
+
+#: Targets of a map whose commands are found first, spread over it, to fit the
+#: :class:`_Correction` that starts the others' Newton.
+SPREAD_TARGETS = 5
+
+
+def _commands(model: Machine, targets: np.ndarray, eq3: np.ndarray, closure: str) -> np.ndarray:
+    """The model's commands [m] for every target (N x 3), Newton from eq. (3) plus a :class:`_Correction`.
+
+    Rigid: :func:`commands_many` first for :data:`SPREAD_TARGETS` targets spread over the
+    list, from eq. (3), then for all the others side by side, from eq. (3) plus the
+    correction fitted to those. Elastic: one :func:`commands` per target in grid order, the
+    correction refitted after each.
+    """
+    correction, rhos = _Correction(), np.empty_like(eq3)
+    if closure != "rigid":
+        for k, (target, pss_rho) in enumerate(zip(targets, eq3)):
+            rhos[k] = commands(model, target, closure=closure, initial=pss_rho + correction.guess(target)).rho
+            correction.add(target, rhos[k] - pss_rho)
+        return rhos
+    first = np.unique(np.linspace(0, len(targets) - 1, min(len(targets), SPREAD_TARGETS)).round().astype(int))
+    rest = np.setdiff1d(np.arange(len(targets)), first)
+    rhos[first] = [c.rho for c in commands_many(model, targets[first], closure, eq3[first])]
+    for k in first.tolist():
+        correction.add(targets[k], rhos[k] - eq3[k])
+    if rest.size:
+        starts = eq3[rest] + np.array([correction.guess(target) for target in targets[rest]])
+        rhos[rest] = [c.rho for c in commands_many(model, targets[rest], closure, starts)]
+    return rhos
 
 
 class _Correction:

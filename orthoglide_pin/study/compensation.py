@@ -155,6 +155,69 @@ def commands(
     return Commands(rho, float(np.linalg.norm(error)), iteration, result.exact)
 
 
+def commands_many(machine: Machine, targets: np.ndarray, closure: str = "rigid", initial: np.ndarray | None = None) -> list[Commands]:
+    """:func:`commands` of every row of ``targets`` (N x 3) [m], in row order.
+
+    Under the rigid closure the N Newton iterations run side by side: each iteration closes
+    the loops of every unfinished target at once (:meth:`ClosureSolver.solve_many
+    <orthoglide_pin.machine.closure.ClosureSolver.solve_many>`), then takes each one's
+    step with the TCP Jacobian of its first iterate (a chord method: Newton moves the
+    commands by about 1e-4 m, over which that Jacobian hardly changes; on the report's
+    maps at most one iteration more than :func:`commands`, and one Jacobian per target
+    instead of two or three). A target stops on :func:`commands`'s TCP test, so the
+    commands equal :func:`commands`'s to it (``tests/test_compensation.py``). Under the
+    elastic closure, one :func:`commands` per target.
+
+    Args:
+        machine: The controller's model of the machine.
+        targets: Target TCPs, N x 3 [m].
+        closure: ``"rigid"`` or ``"elastic"``.
+        initial: Newton's first iterates, N x 3 [m] (default: the PSS inverse kinematics).
+
+    Raises:
+        As :func:`commands`, for the first target (in row order) that fails.
+    """
+    targets = np.reshape(np.asarray(targets, dtype=float), (-1, 3))
+    labels = [f"target {k + 1}" for k in range(len(targets))]
+    if closure != "rigid":
+        starts = [None] * len(targets) if initial is None else np.reshape(np.asarray(initial, dtype=float), (-1, 3))
+        return [commands(machine, t, label, closure, start) for t, label, start in zip(targets, labels, starts)]
+    # as commands(): every target reachable (eq. 3 within the limits), whatever the start
+    rhos = np.array([check_reachable(machine, t, label) for t, label in zip(targets, labels)]).reshape(-1, 3)
+    if initial is not None:
+        rhos = np.array([_point(start, "initial commands") for start in np.reshape(np.asarray(initial, dtype=float), (-1, 3))])
+    solver = machine.solver
+    omodel, data = solver.omodel, solver.data
+    found: list[Commands | None] = [None] * len(targets)
+    jacobians: dict[int, np.ndarray] = {}
+    active = list(range(len(targets)))
+    for iteration in range(MAX_ITERATIONS + 1):
+        results = solver.solve_many(rhos[active], allow_out_of_range=True)
+        stepping = []
+        for k, result in zip(active, results):
+            error = tcp_position(omodel, data, result.q) - targets[k]
+            if math.sqrt(float(error @ error)) < TCP_TOLERANCE:
+                found[k] = Commands(rhos[k].copy(), float(np.linalg.norm(error)), iteration, result.exact)
+            elif iteration == MAX_ITERATIONS:
+                raise CompensationError(
+                    f"{labels[k]} {_mm(targets[k])} mm: Newton on the actuators left {np.linalg.norm(error) * 1e3:.3g} mm"
+                )
+            else:
+                if k not in jacobians:
+                    jacobians[k] = _rigid_tcp_jacobian(solver, result.q)
+                rhos[k] = rhos[k] - np.linalg.solve(jacobians[k], error)
+                stepping.append(k)
+        if not stepping:
+            break
+        active = stepping
+    for k, result in enumerate(found):
+        try:
+            machine.pss.check_actuators(result.rho)
+        except ActuatorRangeError as exc:
+            raise WorkspaceError(f"{labels[k]} {_mm(targets[k])} mm is outside the workspace: {_limits_text(machine, exc.rho_m)}") from None
+    return found  # type: ignore[return-value]
+
+
 def _rigid_tcp_jacobian(solver, q: np.ndarray) -> np.ndarray:
     """d(TCP)/d(rho) of the rigid closure at ``q`` (implicit function theorem through the loops) [m/m]."""
     directions, free = _motors(solver)
