@@ -252,3 +252,30 @@ def test_many_postures_out_of_range_on_request_equal_one_solve_each(prototype_so
         prototype_solver.solve_many(rhos)
     with pytest.raises(ActuatorRangeError, match="finite"):
         prototype_solver.solve_many(np.vstack([rhos, [[PROTOTYPE.L, math.nan, PROTOTYPE.L]]]), allow_out_of_range=True)
+
+
+@pytest.mark.parametrize("platform_on", ["x", "free"])
+def test_rigid_and_vjm_warm_starts_share_the_leg_angles(rng, platform_on):
+    """The rigid closure's and the VJM model's PSS warm starts take their leg angles from one
+    function: the same values bit for bit, and Rz(theta) Ry(phi) (-x) is the leg's midline
+    direction p - a e_i in its leg frame (x, a, b) = world (i, i+1, i+2)."""
+    from orthoglide_pin.machine.geometry import LEGS
+    from orthoglide_pin.machine.vjm import build_vjm, initial_guess
+
+    geometry = random_six_parameters(rng)
+    solver = ClosureSolver(OrthoglideModel.from_geometry(geometry))
+    vjm = build_vjm(geometry, platform_on=platform_on)
+    rhos = [commanded_actuators(geometry, name) for name in POSTURES] + list(geometry.L + rng.uniform(-0.05, 0.05, (4, 3)))
+    for rho in rhos:
+        rigid, elastic = solver.initial_guess(rho), initial_guess(vjm, rho)
+        p = solver.pss.direct_kinematics(rho, check_limits=False)
+        for i, leg in enumerate(LEGS):
+            base = int(solver.omodel.actuated[i])
+            theta, phi = rigid[base + 1], rigid[base + 2]
+            assert rigid[base : base + 6].tolist() == [rho[i] - geometry.L, theta, phi, -phi, -theta, phi]
+            values = [elastic[vjm.v(f"{leg}_{joint}")] for joint in ("actuator", "carriage_revolute", "pa1", "pa3", "pa2", "pa4")]
+            assert values == [rho[i] - geometry.L, theta, phi, phi, -phi, -phi]
+            assert elastic[vjm.v(f"{leg}_platform_revolute")] == -theta
+            midline = np.roll(p - (rho[i] + geometry.drho[i]) * np.eye(3)[i], -i)
+            direction = pin.rpy.rpyToMatrix(0.0, 0.0, theta) @ pin.rpy.rpyToMatrix(0.0, phi, 0.0) @ [-1.0, 0.0, 0.0]
+            np.testing.assert_allclose(direction, midline / np.linalg.norm(midline), rtol=0, atol=1e-15)

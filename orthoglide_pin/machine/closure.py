@@ -17,6 +17,7 @@ result (``exact`` is False), or raises when ``strict``.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 import pinocchio as pin
@@ -91,11 +92,7 @@ class ClosureSolver(LoopClosureSolver):
         p = self.pss.direct_kinematics(rho, check_limits=False).tolist()
         q = self._guess
         for i in range(3):
-            a = float(rho[i]) + geometry.drho[i]
-            # Leg direction p - a e_i in the leg frame (x, a, b) = world (i, i+1, i+2).
-            vx, va, vb = p[i] - a, p[(i + 1) % 3], p[(i + 2) % 3]
-            phi = math.asin(max(-1.0, min(1.0, vb / math.sqrt(vx * vx + va * va + vb * vb))))
-            theta = math.atan2(-va, -vx)
+            theta, phi = leg_angles(p, float(rho[i]) + geometry.drho[i], i)
             base = self._leg_base[i]
             # Joint order of one leg in the tree: actuator, carriage revolute, pa1, pa2,
             # platform revolute, pa3 (depth-first order of the URDF).
@@ -106,9 +103,11 @@ class ClosureSolver(LoopClosureSolver):
     def initial_guesses(self, rhos: np.ndarray) -> np.ndarray:
         """:meth:`initial_guess` at each row of ``rhos`` (N x 3) [m], in one vectorised step (N x nq).
 
-        The same formulas on arrays: the PSS solution of every row at once (a Python
-        :meth:`initial_guess` per row costs tens of microseconds, as much as the closure
-        of a posture where the loops close).
+        The formulas of :func:`leg_angles` on arrays: the PSS solution of every row at once
+        (a Python :meth:`initial_guess` per row costs tens of microseconds, as much as the
+        closure of a posture where the loops close). It stays a twin of the scalar
+        formulas: through numpy one row costs five times :meth:`initial_guess` (96 against
+        19 us here), and :meth:`solve` takes one row at a time.
 
         Raises:
             UnreachableError: a row has no assembly.
@@ -239,6 +238,20 @@ class ClosureSolver(LoopClosureSolver):
         return self.close(q0, strict=strict)
 
 
+def leg_angles(p: Sequence[float], a: float, i: int) -> tuple[float, float]:
+    """Leg ``i``'s angles ``(theta, phi)`` [rad] at the PSS solution: TCP ``p`` [m], carriage coordinate ``a`` [m].
+
+    The leg's midline direction from B_i to C_i, ``p - a e_i`` in the leg frame
+    ``(x, a, b)`` = world ``(i, i+1, i+2)``, is ``Rz(theta) Ry(phi) (-x)``. The warm start of
+    the rigid closure (:meth:`ClosureSolver.initial_guess`) and of the VJM model
+    (:func:`orthoglide_pin.machine.vjm.initial_guess`) both take their leg angles from here;
+    :meth:`ClosureSolver.initial_guesses` is the array twin.
+    """
+    vx, va, vb = p[i] - a, p[(i + 1) % 3], p[(i + 2) % 3]
+    phi = math.asin(max(-1.0, min(1.0, vb / math.sqrt(vx * vx + va * va + vb * vb))))
+    return math.atan2(-va, -vx), phi
+
+
 def _rows_of_three(rhos: np.ndarray) -> np.ndarray:
     """``rhos`` as an N x 3 float array (one row for a single posture), or a clear error."""
     rhos = np.asarray(rhos, dtype=float)
@@ -282,4 +295,4 @@ def check_assembly_mode(pss: PSSModel, rho: np.ndarray, tcp: np.ndarray, what: s
         )
 
 
-__all__ = ["EXACT_TOLERANCE", "STEP_TOLERANCE", "AssemblyModeError", "ClosureResult", "ClosureSolver"]
+__all__ = ["EXACT_TOLERANCE", "STEP_TOLERANCE", "AssemblyModeError", "ClosureResult", "ClosureSolver", "leg_angles"]

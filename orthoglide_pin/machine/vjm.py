@@ -43,6 +43,7 @@ from ..closedchain.elastostatics import Spring
 from ..closedchain.loader import ClosedChain, closed_chain_from_model
 from ..closedchain.springs import SPRING_JOINTS, add_six_dof_spring, cantilever_compliance, spring_velocity_indices
 from ..errors import GeometryError, OrthoglideError
+from .closure import leg_angles
 from .geometry import LEGS, Geometry
 from .placements import tree_placements
 from .pss import PSSModel
@@ -493,7 +494,8 @@ def initial_guess(vjm: VJMModel, rho: np.ndarray, indices: tuple[np.ndarray, np.
     """Configuration from the PSS solution (springs at zero), on the prototype's assembly mode.
 
     A leg's midline direction from B_i to C_i, in its leg frame, is
-    ``Rz(theta) Ry(phi) (-x)``; the parallelogram then gives ``pa1 = pa3 = phi``,
+    ``Rz(theta) Ry(phi) (-x)`` (:func:`~orthoglide_pin.machine.closure.leg_angles`, the rigid
+    closure's warm start's too); the parallelogram then gives ``pa1 = pa3 = phi``,
     ``pa2 = pa4 = -phi`` and the platform revolute ``-theta``. ``indices``: those of
     :func:`guess_indices` (the same for every geometry of a model), to save looking them up.
     """
@@ -502,10 +504,7 @@ def initial_guess(vjm: VJMModel, rho: np.ndarray, indices: tuple[np.ndarray, np.
     p = PSSModel.from_geometry(g).direct_kinematics(np.asarray(rho, dtype=float), check_limits=False)
     q = np.zeros(vjm.chain.model.nq)
     for i in range(3):
-        a = float(rho[i]) + g.drho[i]
-        vx, va, vb = p[i] - a, p[(i + 1) % 3], p[(i + 2) % 3]
-        phi = math.asin(max(-1.0, min(1.0, vb / math.sqrt(vx * vx + va * va + vb * vb))))
-        theta = math.atan2(-va, -vx)
+        theta, phi = leg_angles(p, float(rho[i]) + g.drho[i], i)
         q[legs_v[i]] = (float(rho[i]) - g.L, theta, phi, phi, -phi, -phi, -theta)  # order of _GUESS_JOINTS
     q[platform_v] = p[: platform_v.size]
     return q
