@@ -150,19 +150,16 @@ def workspace_slice_maps(
 def section(context: ReportContext, settings: ReportSettings) -> Section:
     """Six-parameter agreement, error effects at 0.1 mm or 0.1 deg, workspace maps."""
     geometry = context.geometry
+    # One machine for the rigid closures and the elastostatic equilibria: moving it costs no
+    # more for its elastostatic model, which follows only where it is read (the rigid loops miss).
     machine = context.scratch_machine
-    # The rigid closures (of the six-parameter geometries, of every error geometry, of the
-    # six-parameter map) need no elastostatic model: a machine that never builds one moves
-    # through those geometries at a fifth of the cost; the scratch machine goes only where
-    # the rigid loops miss, for the elastostatic equilibria.
-    rigid = Machine(geometry)
     closure = settings.closure
-    six = six_parameter_agreement(geometry, settings.samples, settings.seed, settings.grid, machine=rigid, closure=closure)
+    six = six_parameter_agreement(geometry, settings.samples, settings.seed, settings.grid, machine=machine, closure=closure)
     base = geometry.nominal_with(drho=geometry.drho, dL=geometry.dL)
-    effects = beyond_assumptions(base, grid=settings.grid, machine=machine, closure=closure, rigid_machine=rigid)
+    effects = beyond_assumptions(base, grid=settings.grid, machine=machine, closure=closure)
     s6 = {**six.to_mm(), "geometries": settings.samples + 1}
     effect_records = [e.to_mm() for e in effects]
-    xs_mm, maps, where = workspace_slice_maps(geometry, settings.workspace_grid, machine, closure, rigid_machine=rigid)
+    xs_mm, maps, where = workspace_slice_maps(geometry, settings.workspace_grid, machine, closure)
     figure = "workspace_difference.png"
     plots.workspace_difference(xs_mm, xs_mm, maps, context.folder / figure, slice_text=where)
     rows = [
