@@ -74,6 +74,8 @@ class Machine:
         self._memo: dict[Any, Any] = {}
         self._elastostatics: ElastostaticModel | None = None
         self._check_placements_cover_model()
+        self._frame_steps = _frame_steps(self.model)
+        self._anchor_frames = [tuple(self.omodel.frame_id(n) for n in name.split("~")) for name in self.omodel.constraint_names]
 
     # ---- geometry ----------------------------------------------------------
     @property
@@ -207,24 +209,18 @@ class Machine:
             model.jointPlacements[model.getJointId(name)] = placement
         # Frames come after their parent frame: compose fixed-joint origins in order.
         frames = model.frames
-        for k in range(1, len(frames)):
+        for k, parent, fixed_joint in self._frame_steps:
             frame = frames[k]
-            parent = frames[frame.parentFrame]
-            if frame.type == pin.FrameType.FIXED_JOINT:
-                frame.placement = parent.placement * placements.fixed[frame.name]
-            elif frame.type == pin.FrameType.BODY and parent.type == pin.FrameType.FIXED_JOINT:
-                frame.placement = parent.placement
-            else:
-                continue
+            origin = frames[parent].placement
+            frame.placement = origin * placements.fixed[frame.name] if fixed_joint else origin
             frames[k] = frame
         self._write_inertias()
         for q in self._actuator_q:
             model.lowerPositionLimit[q] = geometry.rho_min
             model.upperPositionLimit[q] = geometry.rho_max
-        for cm, name in zip(self.omodel.constraints, self.omodel.constraint_names):
-            first, second = (frames[self.omodel.frame_id(n)] for n in name.split("~"))
-            cm.joint1_placement = first.placement
-            cm.joint2_placement = second.placement
+        for cm, (first, second) in zip(self.omodel.constraints, self._anchor_frames):
+            cm.joint1_placement = frames[first].placement
+            cm.joint2_placement = frames[second].placement
 
     def _write_inertias(self) -> None:
         # A link on a fixed joint is merged into its parent joint's body at the frame's
@@ -245,6 +241,24 @@ class Machine:
         if moving != set(placements.joints) or fixed != set(placements.fixed):
             missing = sorted((moving - set(placements.joints)) | (fixed - set(placements.fixed)))
             raise OrthoglideError(f"machine placements and URDF disagree on the joints: {', '.join(missing) or 'extra placements'}")
+
+
+def _frame_steps(model: pin.Model) -> list[tuple[int, int, bool]]:
+    """The frames a geometry change writes, in order: ``(frame, parent frame, is a fixed joint)``.
+
+    A fixed joint's frame is its parent frame composed with its origin; the body frame of a
+    link on a fixed joint is that joint's frame. Joint frames and the bodies of moving
+    joints sit at their joint's origin, whatever the geometry. The tree's structure: found once.
+    """
+    steps = []
+    for k in range(1, len(model.frames)):
+        frame = model.frames[k]
+        parent = model.frames[frame.parentFrame]
+        if frame.type == pin.FrameType.FIXED_JOINT:
+            steps.append((k, frame.parentFrame, True))
+        elif frame.type == pin.FrameType.BODY and parent.type == pin.FrameType.FIXED_JOINT:
+            steps.append((k, frame.parentFrame, False))
+    return steps
 
 
 def check_parameter_vector(values: Sequence[float] | np.ndarray, names: Sequence[str]) -> np.ndarray:
