@@ -63,6 +63,7 @@ from orthoglide_pin.machine.gauges import full_model_readings  # noqa: E402
 from orthoglide_pin.machine.geometry import PARAMETERS  # noqa: E402
 from orthoglide_pin.machine.postures import POSTURES, commanded_actuators  # noqa: E402
 from orthoglide_pin.machine.pss import PSSModel  # noqa: E402
+from orthoglide_pin.machine.urdf import generate_urdf  # noqa: E402
 from orthoglide_pin.machine.vjm import initial_guess, vjm_builds  # noqa: E402
 from orthoglide_pin.report import QUICK, ReportSettings, write_report  # noqa: E402
 from orthoglide_pin.study.batch_identification import identify_pss_batch  # noqa: E402
@@ -336,6 +337,20 @@ def time_vjm_update(geometries, repeat: int) -> dict:
     return _time_update(ElastostaticModel(PROTOTYPE).set_geometry, ElastostaticModel, geometries, repeat)
 
 
+def time_sensitivity_update(geometries, repeat: int) -> dict:
+    """Seconds per geometry change of the reading sensitivity model: its URDF's numbers written
+    in place (``ReadingSensitivity.set_geometry``), and through its URDF text, generated then
+    parsed by ``UrdfKinematicsUpdate.write`` (the way before 2026-12-21) as ``build_s``."""
+    moved = ReadingSensitivity(PROTOTYPE)
+    sens = moved.sens
+    anchors = [name.split("~") for name in sens.constraint_names]
+
+    def through_text(geometry) -> None:
+        moved._update.write(generate_urdf(geometry, sensitivity=True), sens.constraints, anchors)
+
+    return _time_update(moved.set_geometry, through_text, geometries, repeat)
+
+
 def time_monte_carlo(trials: int, seed: int, sigma_mm: float = 0.01) -> dict:
     """The report's Monte Carlo on the same noisy trials: batched fit and scipy per trial."""
     rng = np.random.default_rng(seed)
@@ -487,6 +502,7 @@ def run(
     start = time_start(repeat)
     update = time_machine_update([s.omodel.geometry for s, _ in err], repeat)
     vjm_update = time_vjm_update([s.omodel.geometry for s, _ in err], repeat)
+    sensitivity_update = time_sensitivity_update([s.omodel.geometry for s, _ in err], repeat)
     mc = time_monte_carlo(trials, seed)
     fits = time_full_model_fits()
     rows = [
@@ -611,6 +627,13 @@ def run(
             "unit": "ms",
             "note": f"{vjm_update['build_s'] / vjm_update['update_s']:.1f}x faster than a fresh ElastostaticModel "
             f"({vjm_update['build_s'] * 1e3:.2f} ms)",
+        },
+        {
+            "what": "geometry change, reading sensitivity model in place (its URDF's numbers, no text)",
+            "value": sensitivity_update["update_s"] * 1e3,
+            "unit": "ms",
+            "note": f"{sensitivity_update['build_s'] / sensitivity_update['update_s']:.1f}x faster than generating and parsing "
+            f"its URDF text ({sensitivity_update['build_s'] * 1e3:.2f} ms)",
         },
         {
             "what": f"Monte Carlo, {mc['trials']} noisy experiments identified (stacked Gauss-Newton)",
