@@ -59,13 +59,21 @@ def _slice_map(geometry: Geometry, g: Geometry, xs: np.ndarray, z: float, machin
         columns, rhos_row = _row_commands(nominal, xs, y, z)
         if not columns:
             continue
-        # a grid row in one stacked elastostatic solve, warm-started from the row before
-        # (where it has every column); no rigid residuals needed once the rigid loops miss
-        starts = np.array([above[j] for j in columns]) if all(j in above for j in columns) else None
-        poses = full_model_poses(machine, rhos_row, closure, deformations=starts, rigid_residuals=False)
+        # a grid row in one stacked elastostatic solve, warm-started from the row before;
+        # no rigid residuals needed once the rigid loops miss
+        poses = full_model_poses(machine, rhos_row, closure, deformations=_from_above(above, columns), rigid_residuals=False)
         above = {} if poses.deformation is None else dict(zip(columns, poses.deformation))
         values[i, columns] = np.linalg.norm(poses.tcp - pss.direct_kinematics(rhos_row), axis=1) * 1e3
     return values
+
+
+def _from_above(above: dict[int, np.ndarray], columns: list[int]) -> np.ndarray | None:
+    """Warm starts of a grid row's columns: the row before's deformation in the same column,
+    or in its nearest column where the row before stops short (None for the first row)."""
+    if not above:
+        return None
+    known = np.array(sorted(above))
+    return np.array([above[j] if j in above else above[int(known[np.argmin(np.abs(known - j))])] for j in columns])
 
 
 def _row_commands(nominal: PSSModel, xs: np.ndarray, y: float, z: float) -> tuple[list[int], np.ndarray]:
