@@ -31,7 +31,6 @@ import math
 import weakref
 
 import numpy as np
-import yaml
 
 from ..closedchain.implicit import frame_sensitivity
 from ..closedchain.urdf_update import UrdfKinematicsUpdate
@@ -43,7 +42,7 @@ from ..machine.model import OrthoglideModel
 from ..machine.placements import sensitivity_placements
 from ..machine.postures import posture_angle
 from ..machine.pss import PSSModel
-from ..machine.urdf import generate_sidecar, generate_urdf, virtual_joint_coefficients
+from ..machine.urdf import generate_urdf, sidecar_data, virtual_joint_coefficients
 from .parameter_sets import resolve_parameters
 
 
@@ -87,7 +86,7 @@ class ReadingSensitivity:
         self.geometry = geometry
         self.solver = solver if solver is not None else ClosureSolver(OrthoglideModel.from_geometry(geometry, visuals=False))
         urdf_text = generate_urdf(geometry, sensitivity=True)
-        sens = OrthoglideModel._load(urdf_text, yaml.safe_load(generate_sidecar()), geometry, visuals=False)
+        sens = OrthoglideModel._load(urdf_text, sidecar_data(), geometry, visuals=False)
         self.sens = sens
         self._update = UrdfKinematicsUpdate(sens.model, urdf_text)
         self._anchors = [name.split("~") for name in sens.constraint_names]
