@@ -86,3 +86,11 @@ def test_the_built_in_prototype_starts_without_yaml_json_or_file_writing_modules
     assert seen["code"] == 0
     top = {m.split(".")[0] for m in seen["modules"]}
     assert top.isdisjoint(UNUSED + also_unused), sorted(top & set(UNUSED + also_unused))
+
+
+@pytest.mark.parametrize("argv", [("sensitivity", "--params", "rho"), ("simulate", "--out", "{tmp}/readings.csv")])
+def test_the_built_in_models_sidecar_needs_no_yaml(argv, tmp_path):
+    """The regular and the sensitivity model take urdf.sidecar_data(), not its YAML text read back."""
+    seen = _imports(*(a.replace("{tmp}", str(tmp_path)) for a in argv))
+    assert seen["code"] == 0
+    assert "yaml" not in seen["modules"]
