@@ -10,7 +10,9 @@ inside the view, log labels without mathtext) are checked against matplotlib's d
 
 from __future__ import annotations
 
+import gc
 import re
+import weakref
 from itertools import combinations
 from pathlib import Path
 
@@ -32,11 +34,13 @@ GRID_MM = np.linspace(-100.0, 60.0, 9)
 
 @pytest.fixture
 def saved(monkeypatch):
-    """The figures that pass through ``plots.save``, by file name (still written)."""
+    """The figures that pass through ``plots.save``, by file name (still written); each
+    must reach it with the cyclic garbage collector paused (``figure_garbage.freed_young``)."""
     kept = {}
     real = plots.save
 
     def keep(fig, path):
+        assert not gc.isenabled(), f"{Path(path).name} was built with the cyclic garbage collector running"
         kept[Path(path).name] = fig
         return real(fig, path)
 
@@ -283,6 +287,29 @@ def test_plain_powers_are_the_mathtext_labels_in_unicode():
         == ["10\u207b\u00b9", "2\u00d710\u207b\u00b9", "3\u00d710\u207b\u00b9", "4\u00d710\u207b\u00b9", "6\u00d710\u207b\u00b9"]
     )
     assert plots.PlainPowers(FixedFormatter(["a [mm]"]))(0.5, 0) == "a [mm]"  # not a power: unchanged
+
+
+@pytest.mark.parametrize("enabled", [True, False])
+def test_a_figure_is_freed_when_its_function_returns(tmp_path, monkeypatch, rng, enabled):
+    """No figure is left for a later (full) collection, and the collector's state is the caller's."""
+    figures = []
+    real = plots.save
+
+    def watch(fig, path):
+        figures.append(weakref.ref(fig))
+        return real(fig, path)
+
+    monkeypatch.setattr(plots, "save", watch)
+    gc.collect()
+    if not enabled:
+        gc.disable()
+    try:
+        plots.stiffness_map(GRID_MM, GRID_MM, workspace_map(rng, 20.0), tmp_path / "stiffness_map.png")
+        accuracy_plot.accuracy_slices(accuracy_map(rng, 5e-4), "nominal", tmp_path / "map.png")
+        assert gc.isenabled() is enabled
+        assert len(figures) == 2 and all(ref() is None for ref in figures)  # freed before any collection of ours
+    finally:
+        gc.enable()
 
 
 def test_figure_refuses_margins_without_room():

@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from ..study.accuracy import AccuracyMap
+from .figure_garbage import freed_young
 
 
 def slice_levels(result: AccuracyMap, count: int = 3) -> list[float]:
@@ -29,6 +30,7 @@ def slice_levels(result: AccuracyMap, count: int = 3) -> list[float]:
     return sorted(levels)
 
 
+@freed_young
 def accuracy_slices(result: AccuracyMap, title: str, path: str | Path) -> Path:
     """Write ``path`` (PNG): |error| [mm] on z slices, one shared colour scale and one pair
     of x-y axes shared by the panels (named and ticked on the outer ones)."""
@@ -49,6 +51,7 @@ def accuracy_slices(result: AccuracyMap, title: str, path: str | Path) -> Path:
     return plots.save(fig, path)
 
 
+@freed_young
 def accuracy_comparison(maps: dict[str, AccuracyMap], path: str | Path) -> Path:
     """Write ``path`` (PNG): one row per controller model, the same z slices (those of
     the first map) and one linear colour scale from 0 for every panel."""

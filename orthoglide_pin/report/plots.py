@@ -11,7 +11,9 @@ numbers are in the commit messages):
 - histograms as one step patch (``stairs``) instead of one rectangle per bin, one legend per
   figure when every panel would repeat it;
 - PNG written at zlib level 1 (:data:`PNG_OPTIONS`): the Monte Carlo figure encodes in
-  43 ms instead of 66 at the default level 6, the file ~5 % larger.
+  43 ms instead of 66 at the default level 6, the file ~5 % larger;
+- every figure built with the cyclic garbage collector paused (:func:`freed_young`): its
+  objects die young instead of waiting for full collections of the report's heap.
 
 Every figure leaves through :func:`save`, the one place a test can look at the figure's
 artists (labels, data) before they become pixels.
@@ -25,6 +27,8 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.ticker import FixedLocator, Formatter, Locator, LogFormatterMathtext, LogLocator, MaxNLocator, NullLocator
+
+from .figure_garbage import freed_young
 
 #: Dots per inch of the PNG files (the 7-point tick labels of the heat map stay readable).
 DPI = 110
@@ -198,6 +202,7 @@ def save(fig: Figure, path: Path | str) -> Path:
     return path
 
 
+@freed_young
 def sensitivity_heatmap(J: np.ndarray, readings, parameters, units, path: Path) -> Path:
     """12 x k reading sensitivity, mm per mm or per deg."""
     names = [f"{p} [{u}]" for p, u in zip(parameters, units)]
@@ -224,6 +229,7 @@ _LINES = ("-", "--", ":", "-.")
 ZERO_SINGULAR_VALUE = 1e-9
 
 
+@freed_young
 def singular_values(sets: dict[str, np.ndarray], path: Path) -> Path:
     """Singular values per parameter set; zero ones (rank deficiency) are not plotted as
     numbers but counted in the legend and marked with a cross at the bottom of the axis.
@@ -251,6 +257,7 @@ def singular_values(sets: dict[str, np.ndarray], path: Path) -> Path:
     return save(fig, path)
 
 
+@freed_young
 def std_vs_sigma(sigmas_mm: np.ndarray, curves: dict[str, np.ndarray], path: Path) -> Path:
     """Std of each estimate against sigma; curves that coincide (drho_x and dL_x differ by
     0.2 %) get their own marker and line style so that both are visible."""
@@ -268,6 +275,7 @@ def std_vs_sigma(sigmas_mm: np.ndarray, curves: dict[str, np.ndarray], path: Pat
     return save(fig, path)
 
 
+@freed_young
 def workspace_difference(x_mm, y_mm, maps: dict[str, np.ndarray], path: Path, slice_text: str = "z = 0 mm") -> Path:
     """Full-vs-PSS TCP difference over a slice of the workspace (log10 mm; the titles name the slice);
     NaN (blank) where the actuators cannot reach. Differences below 1e-16 mm (exact zeros
@@ -285,6 +293,7 @@ def workspace_difference(x_mm, y_mm, maps: dict[str, np.ndarray], path: Path, sl
     return save(fig, path)
 
 
+@freed_young
 def monte_carlo_histograms(errors_mm: np.ndarray, predicted_std_mm: np.ndarray, labels, path: Path) -> Path:
     """Histogram of each estimate's Monte Carlo error [mm] (density, 30 bins) against the
     normal law of eq. (12)'s std; one legend for the figure, above the panels. The panels
@@ -317,6 +326,7 @@ def monte_carlo_histograms(errors_mm: np.ndarray, predicted_std_mm: np.ndarray, 
     return save(fig, path)
 
 
+@freed_young
 def stiffness_map(x_mm, y_mm, values: np.ndarray, path: Path) -> Path:
     """Smallest translational eigen-stiffness [N/um] over the z = 0 slice; NaN (blank) out of reach."""
     fig, axes = figure(5.4, 4.4, left=0.75, right=0.2, bottom=0.55, top=0.55)
@@ -332,6 +342,7 @@ def stiffness_map(x_mm, y_mm, values: np.ndarray, path: Path) -> Path:
     return save(fig, path)
 
 
+@freed_young
 def design_std_bars(parameters, stds: dict[str, list[float]], path: Path) -> Path:
     """Std of each parameter [mm or deg] per protocol (grouped bars, log scale); the legend
     right of the axes, where no bar can hide behind it."""
@@ -350,6 +361,7 @@ def design_std_bars(parameters, stds: dict[str, list[float]], path: Path) -> Pat
     return save(fig, path)
 
 
+@freed_young
 def tcp_std_maps(x_mm, y_mm, maps: dict[str, np.ndarray], path: Path) -> Path:
     """TCP std [mm] over the z = 0 slice of the workspace per protocol, one colour scale
     (one colour bar for every panel); NaN (blank) where the actuators cannot reach; each
