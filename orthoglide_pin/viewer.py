@@ -45,7 +45,7 @@ import meshcat
 import meshcat.geometry as mg
 import numpy as np
 import pinocchio as pin
-from meshcat.animation import Animation
+from meshcat.animation import Animation, AnimationClip
 from pinocchio.visualize import MeshcatVisualizer
 from pinocchio.visualize.meshcat_visualizer import applyScalingOnHomegeneousTransform
 
@@ -173,7 +173,7 @@ class _Mechanism:
 
     With the rigid closure, ``q`` is a configuration of the rigid model; with the elastic
     one, of the VJM model (see :func:`body_placements`). ``viewer`` is the meshcat node
-    drawn on (swapped for the frames of an animation).
+    drawn on; an animation is written into its clips (:meth:`clips`, :func:`key_frame`).
     """
 
     def __init__(self, vis: meshcat.Visualizer, machine: Machine, name: str, solver, color=None) -> None:
@@ -187,10 +187,6 @@ class _Mechanism:
     @property
     def viewer(self):
         return self.viz.viewer
-
-    @viewer.setter
-    def viewer(self, value) -> None:
-        self.viz.viewer = value
 
     def placements(self, q: np.ndarray) -> list[pin.SE3]:
         """World placement of every visual object at ``q``."""
@@ -214,25 +210,46 @@ class _Mechanism:
     def display(self, q: np.ndarray) -> dict:
         return self.show(self.placements(q))
 
+    def clips(self, animation: Animation) -> list[AnimationClip]:
+        """The clip of ``animation`` that moves each visual object (its node, as :meth:`show` draws it)."""
+        clips = []
+        for g in self.viz.visual_model.geometryObjects:
+            path = self.viewer[self.viz.getViewerNodeName(g, pin.GeometryType.VISUAL)].path
+            clips.append(animation.clips.setdefault(path, AnimationClip(fps=animation.default_framerate)))
+        return clips
 
-def _animate(vis, viz: _Mechanism, solver, geometry: Geometry, frames_per_move: int) -> Animation:
+
+def key_frame(clips: list[AnimationClip], frame: int, placements: list[pin.SE3]) -> None:
+    """Frame ``frame`` of each clip: its object at its placement, as the position [m] and
+    quaternion (x, y, z, w; w >= 0) tracks that meshcat's ``AnimationFrameVisualizer.set_transform``
+    writes for the placement's matrix.
+
+    Pinocchio's quaternion of the rotation replaces meshcat's, an eigen-decomposition of a
+    4x4 matrix in Python (0.16 of the report viewer's 0.5 s CPU went into ``show`` per
+    frame, most of it there); the two agree to rounding. meshcat animates no scale, so the
+    mesh scale that :meth:`_Mechanism.show` multiplies into the matrix stays out.
+    """
+    for clip, placement in zip(clips, placements):
+        quaternion = pin.Quaternion(placement.rotation).coeffs()  # x, y, z, w
+        if quaternion[3] < 0.0:  # meshcat's sign: the same rotation with w >= 0
+            quaternion = -quaternion
+        clip.set_property(frame, "position", "vector3", placement.translation.tolist())
+        clip.set_property(frame, "quaternion", "quaternion", quaternion.tolist())
+
+
+def _animate(viz: _Mechanism, solver, geometry: Geometry, frames_per_move: int) -> Animation:
     """Bake the experiment's posture sequence into a meshcat animation."""
     anim = Animation(default_framerate=frames_per_move)
+    clips = viz.clips(anim)
     frame, q = 0, None
     order = EXPERIMENT_ORDER
     targets = [commanded_actuators(geometry, name) for name in order]
-    root_viewer = viz.viewer
-    try:
-        for k in range(len(order) - 1):
-            for s in np.linspace(0.0, 1.0, frames_per_move, endpoint=(k == len(order) - 2)):
-                rho = (1.0 - s) * targets[k] + s * targets[k + 1]
-                q = solver.solve(rho, q0=q).q
-                with anim.at_frame(vis, frame) as frame_vis:
-                    viz.viewer = frame_vis
-                    viz.display(q)
-                frame += 1
-    finally:
-        viz.viewer = root_viewer
+    for k in range(len(order) - 1):
+        for s in np.linspace(0.0, 1.0, frames_per_move, endpoint=(k == len(order) - 2)):
+            rho = (1.0 - s) * targets[k] + s * targets[k + 1]
+            q = solver.solve(rho, q0=q).q
+            key_frame(clips, frame, viz.placements(q))
+            frame += 1
     return anim
 
 
@@ -408,7 +425,7 @@ def build_scene(
         geometry = deformed_geometry
 
     if animate:
-        vis.set_animation(_animate(vis, viz, solver, geometry, frames_per_move), play=True, repetitions=0)
+        vis.set_animation(_animate(viz, solver, geometry, frames_per_move), play=True, repetitions=0)
     return SceneInfo(
         scene.nodes,
         tcp,

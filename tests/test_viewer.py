@@ -109,6 +109,46 @@ def test_animation_is_baked_into_the_static_page(server):
     assert viewer.EXPERIMENT_ORDER[:4] == ("Zero", "XMax", "XMin", "Zero")
 
 
+def test_key_frames_are_what_meshcat_bakes_from_the_drawn_matrices(server):
+    """The animation's tracks as :func:`viewer.key_frame` writes them (Pinocchio's quaternions)
+    against meshcat's own animation frames fed the matrices :meth:`_Mechanism.show` draws,
+    for the elastic mechanism at postures of the experiment: the same clips, tracks and
+    frames, the same values to rounding."""
+    from meshcat.animation import Animation
+
+    from orthoglide_pin.machine.elastic_closure import closure_solver
+    from orthoglide_pin.machine.machine import Machine
+
+    server.vis.delete()
+    machine = Machine(PROTOTYPE)
+    solver = closure_solver(machine, "elastic")
+    mechanism = viewer._Mechanism(server.vis, machine, "mechanism", solver)
+    ours, meshcats = Animation(default_framerate=5), Animation(default_framerate=5)
+    clips, root = mechanism.clips(ours), mechanism.viz.viewer
+    for frame, posture in enumerate(("Zero", "XMax", "YMin", "ZMax", "XMin")):
+        placements = mechanism.placements(solver.solve(commanded_actuators(PROTOTYPE, posture)).q)
+        viewer.key_frame(clips, frame, placements)
+        mechanism.viz.viewer = meshcats.at_frame(server.vis, frame)
+        mechanism.show(placements)
+        mechanism.viz.viewer = root
+    ours, meshcats = ours.lower(), meshcats.lower()
+    assert [c["path"] for c in ours] == [c["path"] for c in meshcats]
+    assert len(ours) == len(machine.visual_model().geometryObjects)
+    for a, b in zip(ours, meshcats):
+        assert (a["clip"]["fps"], a["clip"]["name"]) == (b["clip"]["fps"], b["clip"]["name"])
+        assert [(t["name"], t["type"]) for t in a["clip"]["tracks"]] == [(t["name"], t["type"]) for t in b["clip"]["tracks"]]
+        for ta, tb in zip(a["clip"]["tracks"], b["clip"]["tracks"]):
+            assert [k["time"] for k in ta["keys"]] == [k["time"] for k in tb["keys"]] == list(range(5))
+            values, expected = (np.array([k["value"] for k in t["keys"]]) for t in (ta, tb))
+            if ta["name"] == ".quaternion":
+                # q and -q are one rotation (three.js interpolates along the shorter arc either
+                # way); both make w >= 0, which leaves the sign free where w = 0 to rounding
+                # (bars turned by half a turn): align meshcat's on ours before comparing.
+                assert np.all(values[:, 3] >= 0.0)
+                expected = expected * np.sign(np.sum(values * expected, axis=1))[:, None]
+            np.testing.assert_allclose(values, expected, rtol=0, atol=1e-12)
+
+
 def test_bad_scene_arguments():
     for kwargs in ({"posture": "WMax"}, {"parameter": "drho_w"}, {"parameter": "drho_x", "exaggerate": 0.0}):
         with pytest.raises(OrthoglideError):
