@@ -427,13 +427,16 @@ def time_report_command(quick: bool, folder: Path | None = None) -> dict:
     """``orthoglide report`` as a user runs it: a new process, imports included, with bytecode.
 
     Wall and CPU seconds [s] of the whole process (``resource`` counts the child's CPU).
-    The package is compiled first into a temporary bytecode cache, as pip does at install.
+    A first process imports what the report and its meshcat server import, writing their
+    bytecode into a temporary cache (``PYTHONPYCACHEPREFIX``), as pip does at install:
+    with a cache of its own, Python reads no other bytecode, not even the libraries'.
     """
     root = Path(__file__).resolve().parents[1]
+    modules = "import orthoglide_pin.cli, orthoglide_pin.report.report, orthoglide_pin.viewer, orthoglide_pin.meshcat_server"
     with tempfile.TemporaryDirectory(dir=folder) as tmp:
         env = {**os.environ, "PYTHONPATH": str(root), "PYTHONPYCACHEPREFIX": str(Path(tmp) / "pycache")}
         env.pop("PYTHONDONTWRITEBYTECODE", None)
-        subprocess.run([sys.executable, "-m", "compileall", "-q", str(root / "orthoglide_pin")], env=env, check=True)
+        subprocess.run([sys.executable, "-c", modules], env=env, check=True)
         command = [sys.executable, "-m", "orthoglide_pin", "report", "--out", str(Path(tmp) / "report")] + (["--quick"] if quick else [])
         before = resource.getrusage(resource.RUSAGE_CHILDREN)
         t0 = time.perf_counter()
