@@ -248,8 +248,8 @@ def beyond_assumptions(
     elastostatic figures of its X-leg twin (:func:`cyclic_twins`) and solves only its
     rigid closure residual. ``rigid_machine``: if given, every rigid closure is solved on
     it and ``machine`` is moved only to the geometries whose rigid loops miss, for their
-    elastostatic equilibria (moving a machine without an elastostatic model is about
-    five times cheaper).
+    elastostatic equilibria. The report no longer needs it: a machine's elastostatic model
+    follows a geometry change only when it is next read (``Machine.elastostatics``).
     """
     magnitudes = magnitudes or DEFAULT_MAGNITUDES
     machine = machine or Machine(base)
