@@ -25,7 +25,7 @@ import numpy as np
 import pinocchio as pin
 
 from .geometry import LEGS, Geometry
-from .urdf import ACTUATOR_EFFORT_N, ACTUATOR_VELOCITY_M_PER_S, LEG_FRAMES, actuator_tilt, revolute_tilt
+from .urdf import ACTUATOR_EFFORT_N, ACTUATOR_VELOCITY_M_PER_S, LEG_FRAMES, leg_numbers
 
 
 class TreePlacements(NamedTuple):
@@ -50,16 +50,7 @@ def tree_placements(g: Geometry) -> TreePlacements:
     fixed: dict[str, pin.SE3] = {}
     x_hat = np.array([1.0, 0.0, 0.0])
     for i, leg in enumerate(LEGS):
-        F = LEG_FRAMES[i]
-        tilt = actuator_tilt(g, i)
-        R_axis = F @ tilt
-        oa, ob = g.axis_offset[i]
-        axis_point = F @ np.array([0.0, oa, ob])
-        stroke_zero = g.L + g.r + g.drho[i]
-        d1, d2 = g.short_sides(i)
-        l1, l2 = g.bar_lengths(i)
-        T = revolute_tilt(g, i)
-        rail_centre = axis_point + R_axis[:, 0] * (g.L + g.r + 0.5 * (g.rho_min + g.rho_max))
+        _, _, R_axis, axis_point, stroke_zero, d1, d2, l1, l2, T, rail_centre = leg_numbers(g, i)
         fixed[f"{leg}_rail_fixed"] = _se3(rail_centre, R_axis)
         joints[f"{leg}_actuator"] = _se3(axis_point + R_axis[:, 0] * stroke_zero, R_axis)
         joints[f"{leg}_carriage_revolute"] = _se3()
@@ -133,17 +124,8 @@ def sensitivity_placements(g: Geometry) -> SensitivityPlacements:
             axes[name] = _unit(axis)
 
     for i, leg in enumerate(LEGS):
-        F = LEG_FRAMES[i]
-        tilt = actuator_tilt(g, i)
-        R_axis = F @ tilt
-        oa, ob = g.axis_offset[i]
-        axis_point = F @ np.array([0.0, oa, ob])
-        stroke_zero = g.L + g.r + g.drho[i]
-        d1, d2 = g.short_sides(i)
-        l1, l2 = g.bar_lengths(i)
-        T = revolute_tilt(g, i)
+        _, tilt, R_axis, axis_point, stroke_zero, d1, d2, l1, l2, T, rail_centre = leg_numbers(g, i)
         v = f"{leg}_v_"
-        rail_centre = axis_point + R_axis[:, 0] * (g.L + g.r + 0.5 * (g.rho_min + g.rho_max))
         joint(f"{leg}_rail_fixed", rail_centre, R_axis)
         # The actuator axis line: offsets along a, b and tilts about a, b, then drho along it.
         joint(f"{v}axis", axis_point, R_axis)

@@ -29,6 +29,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -94,6 +95,47 @@ def revolute_tilt(geometry: Geometry, leg: int) -> np.ndarray:
     """Rotation of a leg's platform-side revolute axis in the distal link: about x, then a."""
     tx, ta = geometry.revolute_tilt[leg]
     return rot_y(ta) @ rot_x(tx)
+
+
+class LegNumbers(NamedTuple):
+    """One leg's geometry-dependent numbers, as the URDF and the placements use them (SI).
+
+    Attributes:
+        F: The leg frame in the world.
+        tilt: The actuator axis's rotation in the leg frame (:func:`actuator_tilt`).
+        R_axis: The actuator frame in the world (``F @ tilt``).
+        axis_point: The actuator axis line's point at zero stroke offset, in the world.
+        stroke_zero: Distance along the axis from ``axis_point`` to the carriage point B at q = 0.
+        d1, d2: The short sides (:meth:`Geometry.short_sides`).
+        l1, l2: The bar lengths (:meth:`Geometry.bar_lengths`).
+        T: The platform-side revolute's rotation (:func:`revolute_tilt`).
+        rail_centre: The rail's centre (the middle of the stroke), in the world.
+    """
+
+    F: np.ndarray
+    tilt: np.ndarray
+    R_axis: np.ndarray
+    axis_point: np.ndarray
+    stroke_zero: float
+    d1: float
+    d2: float
+    l1: float
+    l2: float
+    T: np.ndarray
+    rail_centre: np.ndarray
+
+
+def leg_numbers(g: Geometry, i: int) -> LegNumbers:
+    """The numbers of leg ``i`` of ``g`` (:class:`LegNumbers`)."""
+    F = LEG_FRAMES[i]
+    tilt = actuator_tilt(g, i)
+    R_axis = F @ tilt
+    oa, ob = g.axis_offset[i]
+    axis_point = F @ np.array([0.0, oa, ob])
+    d1, d2 = g.short_sides(i)
+    l1, l2 = g.bar_lengths(i)
+    rail_centre = axis_point + R_axis[:, 0] * (g.L + g.r + 0.5 * (g.rho_min + g.rho_max))
+    return LegNumbers(F, tilt, R_axis, axis_point, g.L + g.r + g.drho[i], d1, d2, l1, l2, revolute_tilt(g, i), rail_centre)
 
 
 @dataclass(frozen=True)
@@ -256,18 +298,9 @@ def generate_urdf(geometry: Geometry = PROTOTYPE, sensitivity: bool = False) -> 
     links = physical_links(g)
     x_hat, y_hat, z_hat = np.eye(3)
     for i, leg in enumerate(LEGS):
-        F = LEG_FRAMES[i]
-        tilt = actuator_tilt(g, i)  # in the leg frame
-        R_axis = F @ tilt  # actuator frame in the world
-        oa, ob = g.axis_offset[i]
-        axis_point = F @ np.array([0.0, oa, ob])
-        stroke_zero = g.L + g.r + g.drho[i]  # carriage point B_i along the axis at q = 0
-        d1, d2 = g.short_sides(i)
-        l1, l2 = g.bar_lengths(i)
-        T = revolute_tilt(g, i)
+        _, tilt, R_axis, axis_point, stroke_zero, d1, d2, l1, l2, T, rail_centre = leg_numbers(g, i)
         v = f"{leg}_v_"
         # Rail: a fixed visual along the actuator axis, centred on the stroke.
-        rail_centre = axis_point + R_axis[:, 0] * (g.L + g.r + 0.5 * (g.rho_min + g.rho_max))
         w.add(link_xml(f"{leg}_rail", links[f"{leg}_rail"]))
         w.add(_joint(f"{leg}_rail_fixed", "fixed", "world", f"{leg}_rail", rail_centre, R_axis))
         w.add(link_xml(f"{leg}_carriage", links[f"{leg}_carriage"]))
