@@ -128,17 +128,24 @@ def time_package_many(cases, repeat: int, grid: int = 4) -> tuple[float, float]:
     and the seven postures): one ``solve`` per sample, and all at once (``solve_many``)."""
     samples = [(solver, reachable_samples(solver.omodel.geometry, grid)[0]) for solver, _ in cases]
     n = sum(len(rhos) for _, rhos in samples)
+    one, many = _one_and_many(samples, repeat)
+    return n / one, n / many
+
+
+def _one_and_many(cases, repeat: int) -> tuple[float, float]:
+    """Best seconds of ``(solver, inputs)`` cases solved one input at a time (``solve``), then
+    all of a solver's inputs at once (``solve_many``), best of ``repeat``."""
     one = many = float("inf")
     for _ in range(repeat):
         t0 = time.perf_counter()
-        for solver, rhos in samples:
-            for rho in rhos:
-                solver.solve(rho)
+        for solver, inputs in cases:
+            for x in inputs:
+                solver.solve(x)
         t1 = time.perf_counter()
-        for solver, rhos in samples:
-            solver.solve_many(rhos)
+        for solver, inputs in cases:
+            solver.solve_many(inputs)
         one, many = min(one, t1 - t0), min(many, time.perf_counter() - t1)
-    return n / one, n / many
+    return one, many
 
 
 def time_generic(cases, warm_start: bool = True) -> tuple[float, float]:
@@ -213,16 +220,7 @@ def time_elastostatic(cases, repeat: int) -> dict:
     energy = max(result.elastic_energy_J for _, result in results)
     # the equilibria alone from the same starts: one solve at a time, then stacked (solve_many)
     starts = [(model.solver, np.array([initial_guess(model.vjm, rho) for rho in rhos])) for model, rhos in models]
-    best_one = best_many = float("inf")
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        for solver, q0s in starts:
-            for q0 in q0s:
-                solver.solve(q0)
-        t1 = time.perf_counter()
-        for solver, q0s in starts:
-            solver.solve_many(q0s)
-        best_one, best_many = min(best_one, t1 - t0), min(best_many, time.perf_counter() - t1)
+    best_one, best_many = _one_and_many(starts, repeat)
     return {
         "rate": n / best,
         "iterations": iterations / n,
