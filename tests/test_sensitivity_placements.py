@@ -6,7 +6,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import pinocchio as pin
 import pytest
 
 from orthoglide_pin import PROTOTYPE, Machine
@@ -16,6 +15,8 @@ from orthoglide_pin.machine.geometry import PARAMETERS, parameter_unit
 from orthoglide_pin.machine.placements import sensitivity_placements
 from orthoglide_pin.machine.urdf import generate_urdf
 from orthoglide_pin.study.sensitivity import ReadingSensitivity, reading_sensitivity
+
+from .utils import frames_and_jacobians
 
 NAMES = tuple(PARAMETERS)
 #: Every error parameter's step [mm or deg]: far beyond the paper's assumptions, within what the loops assemble.
@@ -33,26 +34,11 @@ def _random_geometry(rng: np.random.Generator, names: tuple[str, ...] = NAMES):
     return geometry
 
 
-def _frames_and_jacobians(model: pin.Model, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Every link and fixed frame's placement and LOCAL_WORLD_ALIGNED Jacobian at ``q``.
-
-    Joint frames may be turned about their own axis (see ``closedchain/urdf_update.py``):
-    links and fixed frames may not, and the Jacobians are those of the links.
-    """
-    data = model.createData()
-    pin.computeJointJacobians(model, data, q)
-    pin.updateFramePlacements(model, data)
-    kept = [k for k, f in enumerate(model.frames) if f.type != pin.FrameType.JOINT]
-    placements = np.array([data.oMf[k].homogeneous for k in kept])
-    jacobians = np.array([pin.getFrameJacobian(model, data, k, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED) for k in kept])
-    return placements, jacobians
-
-
 def _assert_same_model(moved: ReadingSensitivity, fresh: ReadingSensitivity, rng: np.random.Generator) -> None:
     a, b = moved.sens.model, fresh.sens.model
     assert [f.name for f in a.frames] == [f.name for f in b.frames]
     for q in (np.zeros(a.nq), rng.uniform(-0.3, 0.3, a.nq)):
-        (pa, ja), (pb, jb) = _frames_and_jacobians(a, q), _frames_and_jacobians(b, q)
+        (pa, ja), (pb, jb) = frames_and_jacobians(a, q), frames_and_jacobians(b, q)
         np.testing.assert_allclose(pa, pb, rtol=0, atol=1e-12)
         np.testing.assert_allclose(ja, jb, rtol=0, atol=1e-12)
     np.testing.assert_array_equal(a.lowerPositionLimit, b.lowerPositionLimit)

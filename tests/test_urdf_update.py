@@ -15,6 +15,8 @@ from orthoglide_pin.machine.geometry import PARAMETERS, parameter_unit
 from orthoglide_pin.machine.urdf import generate_urdf
 from orthoglide_pin.study.sensitivity import ReadingSensitivity, reading_sensitivity
 
+from .utils import frames_and_jacobians
+
 NAMES = tuple(PARAMETERS)
 
 
@@ -23,17 +25,6 @@ def _random_geometry(rng: np.random.Generator, mm: float = 1.0, deg: float = 0.5
     values = [rng.uniform(-1.0, 1.0) * (mm * 1e-3 if parameter_unit(n) == "mm" else math.radians(deg)) for n in NAMES]
     machine.set_parameters(values)
     return machine.geometry
-
-
-def _frames_and_jacobians(model: pin.Model, q: np.ndarray):
-    data = model.createData()
-    pin.computeJointJacobians(model, data, q)
-    pin.updateFramePlacements(model, data)
-    # Joint frames may be turned about their axis (documented); links and fixed frames may not.
-    kept = [k for k, f in enumerate(model.frames) if f.type != pin.FrameType.JOINT]
-    placements = np.array([data.oMf[k].homogeneous for k in kept])
-    jacobians = np.array([pin.getFrameJacobian(model, data, k, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED) for k in kept])
-    return placements, jacobians
 
 
 def test_written_sensitivity_model_equals_the_parsed_one(rng):
@@ -46,7 +37,7 @@ def test_written_sensitivity_model_equals_the_parsed_one(rng):
         parsed = pin.buildModelFromXML(text)
         assert [f.name for f in model.frames] == [f.name for f in parsed.frames]
         q = rng.uniform(-0.3, 0.3, model.nq)
-        (p1, j1), (p2, j2) = _frames_and_jacobians(model, q), _frames_and_jacobians(parsed, q)
+        (p1, j1), (p2, j2) = frames_and_jacobians(model, q), frames_and_jacobians(parsed, q)
         np.testing.assert_allclose(p1, p2, rtol=0, atol=1e-12)
         np.testing.assert_allclose(j1, j2, rtol=0, atol=1e-12)
         np.testing.assert_array_equal(model.lowerPositionLimit, parsed.lowerPositionLimit)

@@ -9,6 +9,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 
 from orthoglide_pin import PROTOTYPE, Geometry
 from orthoglide_pin.study.comparison import random_six_parameter_geometry
@@ -77,3 +78,18 @@ def read_until(stream, marker: str) -> str:
             break
         seen += char
     return seen
+
+
+def frames_and_jacobians(model: pin.Model, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Every link and fixed frame's placement and LOCAL_WORLD_ALIGNED Jacobian at ``q``.
+
+    Joint frames may be turned about their own axis (see ``closedchain/urdf_update.py``):
+    links and fixed frames may not, and the Jacobians are those of the links.
+    """
+    data = model.createData()
+    pin.computeJointJacobians(model, data, q)
+    pin.updateFramePlacements(model, data)
+    kept = [k for k, f in enumerate(model.frames) if f.type != pin.FrameType.JOINT]
+    placements = np.array([data.oMf[k].homogeneous for k in kept])
+    jacobians = np.array([pin.getFrameJacobian(model, data, k, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED) for k in kept])
+    return placements, jacobians
